@@ -1,0 +1,112 @@
+/* hysteresis.c: the ASPI model Pi[v] = p0 v + sum p_i F_ri[v] + H[v] (MODEL.md section 2).
+ *
+ * One internal routine evaluates Pi_k(v) with the memory frozen, optionally its right
+ * derivative and optionally the memory it would move to; eval, slope and commit all go
+ * through it, so the value committed is bit-identical to the value the inverse solved for. */
+#include "hysteresis.h"
+
+void aspi_memory_reset(AspiMemory *mem)
+{
+    int i;
+    for (i = 0; i < ASPI_MAX_PLAY; ++i) mem->w[i] = 0.0;
+    for (i = 0; i < ASPI_MAX_SHIFT; ++i) mem->s[i] = 0.0;
+    mem->v = 0.0;
+}
+
+/* Shift part before saturation: sum q_j Psi_j + g(v), and its right derivative. */
+static double shift_sum(const AspiParams *prm, const AspiMemory *mem, double v, double *slope,
+                        AspiMemory *next)
+{
+    double y = prm->g2 - prm->g1 * v * v;
+    double dy = -2.0 * prm->g1 * v;
+    int j;
+    for (j = 0; j < prm->nShift; ++j) {
+        double s = mem->s[j], c = prm->c[j];
+        double m = v < s ? v : s;
+        double cv = c * v;
+        double psi = cv > m ? cv : m;
+        if (slope) {
+            /* right derivative of max(c v, min(v, s)) */
+            double dm = v < s ? 1.0 : 0.0;
+            double dpsi = cv > m ? c : (cv < m ? dm : (c > dm ? c : dm));
+            dy += prm->q[j] * dpsi;
+        }
+        if (next) next->s[j] = psi;
+        y += prm->q[j] * psi;
+    }
+    if (slope) *slope = dy;
+    return y;
+}
+
+/* R1 sat(y / R1) and its right derivative given dy. */
+static double saturate(double R1, double y, double dy, double *slope)
+{
+    if (y >= R1) {
+        if (slope) *slope = (y == R1 && dy < 0.0) ? dy : 0.0;
+        return R1;
+    }
+    if (y <= -R1) {
+        if (slope) *slope = (y == -R1 && dy > 0.0) ? dy : 0.0;
+        return -R1;
+    }
+    if (slope) *slope = dy;
+    return y;
+}
+
+static double evaluate(const AspiParams *prm, const AspiMemory *mem, double v, double *slope,
+                       AspiMemory *next)
+{
+    double y = prm->p0 * v;
+    double dy = prm->p0;
+    double hy, dhy = 0.0, h, dh = 0.0;
+    int i;
+    for (i = 0; i < prm->nPlay; ++i) {
+        double w = mem->w[i], r = prm->r[i];
+        double lo = v - r, hi = v + r;
+        double f = w < lo ? lo : (w > hi ? hi : w);
+        /* right derivative: the play moves with v when pushed by its lower edge
+         * (w <= v - r) or held by its upper edge (w > v + r) */
+        if (slope && (w <= lo || w > hi)) dy += prm->p[i];
+        if (next) next->w[i] = f;
+        y += prm->p[i] * f;
+    }
+    hy = shift_sum(prm, mem, v, slope ? &dhy : 0, next);
+    h = saturate(prm->R1, hy, dhy, slope ? &dh : 0);
+    if (slope) *slope = dy + dh;
+    if (next) next->v = v;
+    return y + h;
+}
+
+double aspi_eval(const AspiParams *prm, const AspiMemory *mem, double v)
+{
+    return evaluate(prm, mem, v, 0, 0);
+}
+
+double aspi_eval_slope(const AspiParams *prm, const AspiMemory *mem, double v, double *slope)
+{
+    return evaluate(prm, mem, v, slope, 0);
+}
+
+double aspi_eval_shift_part(const AspiParams *prm, const AspiMemory *mem, double v)
+{
+    return saturate(prm->R1, shift_sum(prm, mem, v, 0, 0), 0.0, 0);
+}
+
+double aspi_commit(const AspiParams *prm, AspiMemory *mem, double v)
+{
+    AspiMemory next = *mem;
+    double y = evaluate(prm, mem, v, 0, &next);
+    *mem = next;
+    return y;
+}
+
+int aspi_regressors(const AspiParams *prm, const AspiMemory *mem, double v, double *out)
+{
+    int i, k = 0;
+    out[k++] = v;
+    for (i = 0; i < prm->nPlay; ++i) out[k++] = mem->w[i];
+    for (i = 0; i < prm->nShift; ++i) out[k++] = mem->s[i];
+    out[k++] = -v * v;
+    out[k++] = 1.0;
+    return k;
+}

@@ -1,0 +1,58 @@
+/* hysteresis.h: play and shift operators and the ASPI model (MODEL.md sections 1, 2).
+ *
+ * The model is split into its memory (play and shift states) and pure functions:
+ * "evaluate with frozen memory" gives Pi_k(v), the scalar function the exact inverse
+ * solves, and "commit" advances the memory to v. No allocation, no globals. */
+#ifndef ASPI_HYSTERESIS_H
+#define ASPI_HYSTERESIS_H
+
+#include "aspi_params.h"
+
+typedef struct {
+    double w[ASPI_MAX_PLAY];   /* play memories, initially 0 */
+    double s[ASPI_MAX_SHIFT];  /* shift memories, initially 0 */
+    double v;                  /* last committed input (warm start of the inverse) */
+} AspiMemory;
+
+/* Play F_r: w <- max(v - r, min(v + r, w)); returns the new w. */
+static inline double aspi_play(double w, double v, double r)
+{
+    double lo = v - r, hi = v + r;
+    return w < lo ? lo : (w > hi ? hi : w);
+}
+
+/* Shift Psi_c: s <- max(c v, min(v, s)); returns the new s. */
+static inline double aspi_shift(double s, double v, double c)
+{
+    double m = v < s ? v : s;
+    double cv = c * v;
+    return cv > m ? cv : m;
+}
+
+/* Stop E_r (for the compensation error): e_r(v) = min(r, max(-r, v)). */
+static inline double aspi_stop(double v, double r)
+{
+    return v > r ? r : (v < -r ? -r : v);
+}
+
+/* All memories to 0 (the initial state of the paper). */
+void aspi_memory_reset(AspiMemory *mem);
+
+/* Pi_k(v): the model output if the input moved to v now, memory left unchanged. */
+double aspi_eval(const AspiParams *prm, const AspiMemory *mem, double v);
+
+/* Same, also writing the right derivative dPi_k/dv at v into *slope. */
+double aspi_eval_slope(const AspiParams *prm, const AspiMemory *mem, double v, double *slope);
+
+/* H part alone with frozen memory: R1 sat((sum q_j Psi_j + g(v)) / R1). */
+double aspi_eval_shift_part(const AspiParams *prm, const AspiMemory *mem, double v);
+
+/* Moves the memory to v and returns Pi[v] (= aspi_eval at v before the move). */
+double aspi_commit(const AspiParams *prm, AspiMemory *mem, double v);
+
+/* Regressor row of MODEL.md section 6 at the committed memory (call after
+ * aspi_commit(prm, mem, v)): out = [v, F_r1..F_rn, Psi_c1..Psi_cm, -v^2, 1],
+ * length 1 + nPlay + nShift + 2. Returns that length. */
+int aspi_regressors(const AspiParams *prm, const AspiMemory *mem, double v, double *out);
+
+#endif
