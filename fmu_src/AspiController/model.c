@@ -1,0 +1,253 @@
+/* model.c of the AspiController FMU: the exact inverse compensator v = Pi^-1[u_d] of the
+ * estimated ASPI model (MODEL.md section 4) and the prescribed performance adaptive law
+ * (section 8, ppc.h), behind the glue's model interface (model.h).
+ *
+ * Timing (sampled data): doStep(t, h) reads the inputs x, xd, dxd as samples at t,
+ * computes u_d and v = Pi^-1[u_d] for the step [t, t + h), exposes them as outputs after
+ * the step and then integrates the adaptive estimates to t + h. In a Gauss-Seidel loop
+ * "controller.doStep(t, h); plant.v = controller.v; plant.doStep(t, h)" the plant holds
+ * this v over the same step. The outputs are one consistent snapshot of sample t
+ * (zetaHat, aHat, DHat are the estimates u_d was computed with). At
+ * fmi2ExitInitializationMode the outputs are computed for t0 from the inputs then set,
+ * without moving the inverse's memory or the estimates (the first doStep recomputes
+ * the same values when the inputs are unchanged). */
+#include <math.h>
+#include <stddef.h>
+#include <stdio.h>
+
+#include "aspi_params.h"
+#include "hysteresis.h"
+#include "inverse.h"
+#include "model.h"
+#include "ppc.h"
+
+typedef struct {
+    /* parameters */
+    AspiParams est;     /* the estimated model Pi^ used by the inverse */
+    PpcParams ppc;
+    int mode;           /* 0: compensator only, 1: prescribed performance adaptive control */
+    /* inputs */
+    double x, xd, dxd;
+    /* outputs */
+    double v, ud, e, rho, funnelLow, funnelUp, z1, zetaHat, aHat, DHat, inverseResidual;
+    int inFunnel;
+    int inverseEvaluations;
+    /* internal state */
+    AspiMemory mem;     /* memory of Pi^ at the last committed v */
+    PpcState st;
+    double t0;          /* start time: rho is a function of t - t0 */
+} ControllerData;
+
+#define OFF(field) offsetof(ControllerData, field)
+
+#define PAR(name, field, vr, start, unit, desc) \
+    {name, MV_REAL, vr, MV_PARAMETER, MV_FIXED, start, unit, desc, OFF(field)}
+#define IN(name, field, vr, unit, desc) \
+    {name, MV_REAL, vr, MV_INPUT, MV_CONTINUOUS, 0.0, unit, desc, OFF(field)}
+#define OUT(name, field, vr, unit, desc) \
+    {name, MV_REAL, vr, MV_OUTPUT, MV_CONTINUOUS, 0.0, unit, desc, OFF(field)}
+/* play i of the estimated model: weight p[i] and threshold r[i] */
+#define PLAY(i, pv, rv) \
+    PAR("p[" #i "]", est.p[i - 1], 100 + i, pv, "um/A", \
+        "estimated model: weight of play operator " #i), \
+    PAR("r[" #i "]", est.r[i - 1], 200 + i, rv, "A", \
+        "estimated model: threshold of play operator " #i " (non-decreasing in i)")
+/* shift j of the estimated model: weight q[j] and slope c[j] */
+#define SHIFT(j, qv, cv) \
+    PAR("q[" #j "]", est.q[j - 1], 300 + j, qv, "um/A", \
+        "estimated model: weight of shift operator " #j), \
+    PAR("c[" #j "]", est.c[j - 1], 400 + j, cv, "", \
+        "estimated model: slope of shift operator " #j " (c > 1: left shift)")
+
+static const ModelVariable variables[] = {
+    IN("x", x, 0, "um", "measured displacement"),
+    IN("xd", xd, 1, "um", "reference displacement x_d"),
+    IN("dxd", dxd, 2, "um/s", "time derivative of the reference"),
+
+    OUT("v", v, 10, "A", "current command to the actuator, held over the step"),
+    OUT("ud", ud, 11, "um", "desired hysteresis output u_d (= xd in mode 0)"),
+    OUT("e", e, 12, "um", "tracking error x - xd"),
+    OUT("rho", rho, 13, "um", "performance function rho(t)"),
+    OUT("funnelLow", funnelLow, 14, "um", "lower funnel bound Mlow rho(t)"),
+    OUT("funnelUp", funnelUp, 15, "um", "upper funnel bound Mup rho(t)"),
+    OUT("z1", z1, 16, "", "transformed error (of the clipped s outside the funnel)"),
+    OUT("zetaHat", zetaHat, 17, "s", "adaptive estimate zetaHat of 1/b_p used at this sample"),
+    OUT("aHat", aHat, 18, "1/s", "adaptive estimate aHat of the plant's a used at this sample"),
+    OUT("DHat", DHat, 19, "um/s", "adaptive disturbance bound DHat used at this sample"),
+    OUT("inverseResidual", inverseResidual, 20, "um",
+        "Pi^_k(v) - u_d left by the inverse (0 when u_d is reachable in [vMin, vMax])"),
+    {"inFunnel", MV_BOOLEAN, 0, MV_OUTPUT, MV_DISCRETE, 1.0, "",
+     "false from the first sample at which the error reached or left the funnel", OFF(inFunnel)},
+    {"inverseEvaluations", MV_INTEGER, 10, MV_OUTPUT, MV_DISCRETE, 0.0, "",
+     "evaluations of Pi^_k the inverse used at this sample (at most 64)", OFF(inverseEvaluations)},
+
+    {"mode", MV_INTEGER, 0, MV_PARAMETER, MV_FIXED, 1.0, "",
+     "0 = compensator only (v = Pi^-1[xd]), 1 = prescribed performance adaptive control",
+     OFF(mode)},
+
+    /* the estimated model Pi^, default: the identified actuator (MODEL.md section 2) */
+    PAR("p0", est.p0, 100, 0.0284, "um/A", "estimated model: linear weight (play r = 0)"),
+    PLAY(1, 0.8593, 0.1000), PLAY(2, 0.1166, 1.2726), PLAY(3, 0.1348, 1.5657),
+    PLAY(4, 0.2873, 1.8589), PLAY(5, 0.1529, 2.1520), PLAY(6, 0.1704, 2.7383),
+    PLAY(7, 0.0348, 3.0314), PLAY(8, 0.3617, 3.6177), PLAY(9, 0.0, 0.0),
+    PLAY(10, 0.0, 0.0), PLAY(11, 0.0, 0.0), PLAY(12, 0.0, 0.0), PLAY(13, 0.0, 0.0),
+    PLAY(14, 0.0, 0.0), PLAY(15, 0.0, 0.0), PLAY(16, 0.0, 0.0),
+    {"nPlay", MV_INTEGER, 1, MV_PARAMETER, MV_FIXED, 8.0, "",
+     "estimated model: number of play operators in use (0..16)", OFF(est.nPlay)},
+    SHIFT(1, 0.0567, 1.1), SHIFT(2, 0.0391, 1.2), SHIFT(3, 0.2777, 1.8),
+    SHIFT(4, 0.0, 1.0), SHIFT(5, 0.0, 1.0), SHIFT(6, 0.0, 1.0), SHIFT(7, 0.0, 1.0),
+    SHIFT(8, 0.0, 1.0),
+    {"nShift", MV_INTEGER, 2, MV_PARAMETER, MV_FIXED, 3.0, "",
+     "estimated model: number of shift operators in use (0..8)", OFF(est.nShift)},
+    PAR("g1", est.g1, 500, 0.0497, "um/A2", "estimated model: g(v) = -g1 v^2 + g2"),
+    PAR("g2", est.g2, 501, 0.6205, "um", "estimated model: g(v) = -g1 v^2 + g2"),
+    PAR("R1", est.R1, 502, 100.0, "um", "estimated model: saturation bound of the shift part"),
+
+    /* the controller (MODEL.md section 8; the paper's experiment values) */
+    PAR("vMin", ppc.vMin, 600, -6.0, "A", "lower current limit of the inverse"),
+    PAR("vMax", ppc.vMax, 601, 6.0, "A", "upper current limit of the inverse"),
+    PAR("k1", ppc.k1, 602, 45.0, "1/s", "feedback gain k1"),
+    PAR("etaZeta", ppc.etaZeta, 603, 1.0, "", "adaptation gain eta_zeta of zetaHat"),
+    PAR("GammaA", ppc.GammaA, 604, 1.0, "1/s2", "adaptation gain Gamma_a of aHat"),
+    PAR("etaD", ppc.etaD, 605, 40.0, "um2/s2", "adaptation gain eta_D of DHat"),
+    PAR("rho0", ppc.rho0, 606, 1.0, "um", "performance function at t0: rho(t0)"),
+    PAR("rhoInf", ppc.rhoInf, 607, 0.07, "um", "steady-state performance function rho(inf) > 0"),
+    PAR("lambda", ppc.lambda, 608, 1.0, "1/s", "decay rate l of the performance function"),
+    PAR("Mlow", ppc.Mlow, 609, -10.0, "", "lower funnel factor (< 0): Mlow rho < e"),
+    PAR("Mup", ppc.Mup, 610, 10.0, "", "upper funnel factor (> 0): e < Mup rho"),
+    PAR("zeta0", ppc.zeta0, 611, 0.1, "s", "initial zetaHat (the paper's choice: tau)"),
+    PAR("a0", ppc.a0, 612, 0.0, "1/s", "initial aHat"),
+    PAR("D0", ppc.D0, 613, 0.0, "um/s", "initial DHat"),
+    PAR("zetaMin", ppc.zetaMin, 614, 0.01, "s", "projection: lower bound of zetaHat (> 0)"),
+    PAR("zetaMax", ppc.zetaMax, 615, 1.0, "s", "projection: upper bound of zetaHat"),
+    PAR("DMax", ppc.DMax, 616, 20.0, "um/s", "projection: upper bound of DHat"),
+    PAR("satWidth", ppc.satWidth, 617, 1.0, "",
+        "boundary layer of the robust term: sat(z1 / satWidth) (the paper: 1)"),
+};
+
+static void reset(void *data)
+{
+    ControllerData *d = (ControllerData *)data;
+    aspi_memory_reset(&d->mem);
+    ppc_reset(&d->ppc, &d->st);
+    d->t0 = 0.0;
+}
+
+static int check_inputs(const ControllerData *d, char *msg, size_t msg_size)
+{
+    const struct { const char *name; double value; } in[] = {
+        {"x", d->x}, {"xd", d->xd}, {"dxd", d->dxd},
+    };
+    size_t i;
+    for (i = 0; i < sizeof in / sizeof in[0]; i++)
+        if (!isfinite(in[i].value)) {
+            snprintf(msg, msg_size, "%s = %g: input must be a finite number", in[i].name,
+                     in[i].value);
+            return MODEL_ERROR;
+        }
+    return MODEL_OK;
+}
+
+/* The law at sample t: fills the outputs; commits the inverse's memory and adapts the
+ * estimates over h only when advance is set. Returns 1 on the first funnel exit in
+ * mode 1 (to be reported), else 0. */
+static int sample(ControllerData *d, double t, double h, int advance)
+{
+    PpcSample smp;
+    AspiInverseResult inv;
+    int first_exit = 0;
+    ppc_evaluate(&d->ppc, &d->st, t - d->t0, d->x, d->xd, d->dxd, &smp);
+    d->ud = d->mode == 1 ? smp.ud : d->xd;
+    if (advance)
+        inv = aspi_inverse_step(&d->est, &d->mem, d->ud, d->ppc.vMin, d->ppc.vMax);
+    else
+        inv = aspi_inverse_solve(&d->est, &d->mem, d->ud, d->ppc.vMin, d->ppc.vMax);
+    d->v = inv.v;
+    d->inverseResidual = inv.residual;
+    d->inverseEvaluations = inv.iterations;
+    d->e = smp.e1;
+    d->rho = smp.rho;
+    d->funnelLow = smp.funnelLow;
+    d->funnelUp = smp.funnelUp;
+    d->z1 = smp.z1;
+    d->zetaHat = smp.zetaHat;
+    d->aHat = smp.aHat;
+    d->DHat = smp.DHat;
+    if (advance) {
+        if (d->mode == 1)
+            first_exit = ppc_adapt(&d->ppc, &d->st, &smp, h);
+        else
+            ppc_monitor(&d->st, &smp);
+        d->inFunnel = d->st.inFunnel;
+    } else {
+        d->inFunnel = d->st.inFunnel && !smp.clipped;
+    }
+    return first_exit;
+}
+
+static int initialize(void *data, double t0, char *msg, size_t msg_size)
+{
+    ControllerData *d = (ControllerData *)data;
+    if (aspi_params_check(&d->est, msg, msg_size) != 0)
+        return MODEL_ERROR;
+    if (ppc_params_check(&d->ppc, msg, msg_size) != 0)
+        return MODEL_ERROR;
+    if (d->mode != 0 && d->mode != 1) {
+        snprintf(msg, msg_size, "mode = %d: must be 0 (compensator only) or 1 (adaptive control)",
+                 d->mode);
+        return MODEL_ERROR;
+    }
+    if (!isfinite(t0)) {
+        snprintf(msg, msg_size, "startTime = %g: must be finite", t0);
+        return MODEL_ERROR;
+    }
+    if (check_inputs(d, msg, msg_size) != MODEL_OK)
+        return MODEL_ERROR;
+    aspi_memory_reset(&d->mem);
+    ppc_reset(&d->ppc, &d->st);
+    d->t0 = t0;
+    sample(d, t0, 0.0, 0);
+    return MODEL_OK;
+}
+
+static int do_step(void *data, double t, double h, char *msg, size_t msg_size)
+{
+    ControllerData *d = (ControllerData *)data;
+    if (check_inputs(d, msg, msg_size) != MODEL_OK)
+        return MODEL_ERROR;
+    if (!isfinite(t) || !isfinite(h) || h < 0.0) {
+        snprintf(msg, msg_size, "fmi2DoStep: currentCommunicationPoint = %g, "
+                 "communicationStepSize = %g: must be finite, step >= 0", t, h);
+        return MODEL_ERROR;
+    }
+    if (sample(d, t, h, 1)) {
+        snprintf(msg, msg_size,
+                 "inFunnel: at t = %g the tracking error e = %g reached or left the funnel "
+                 "(%g, %g); z1 is computed from s clipped to the funnel edge, the estimates are "
+                 "held while outside, and inFunnel stays false for the rest of the run",
+                 t, d->e, d->funnelLow, d->funnelUp);
+        return MODEL_WARNING;
+    }
+    return MODEL_OK;
+}
+
+static const ModelInterface model = {
+    "AspiController",
+    "{5f0c6b7e-2d1a-4c8e-9a37-3c1e6d0b2a41}",
+    "Exact inverse compensator of an estimated asymmetric shifted Prandtl-Ishlinskii (ASPI) "
+    "hysteresis model with a prescribed performance adaptive controller (Li, Su, Chen 2014)",
+    sizeof(ControllerData),
+    1,
+    variables,
+    sizeof variables / sizeof variables[0],
+    1e-3,
+    45.0,
+    reset,
+    initialize,
+    do_step,
+};
+
+const ModelInterface *aspifmu_model(void)
+{
+    return &model;
+}
