@@ -1,0 +1,924 @@
+"""Fixed-step co-simulation of connected FMI 2.0 co-simulation FMUs (a master algorithm on fmpy).
+
+fmpy simulates one FMU at a time. This module connects any number of FMI 2.0 co-simulation
+FMUs by variable names and steps them together::
+
+    from aspifmu.cosim import System, simulate, write_csv
+
+    system = System()
+    system.add("controller", "AspiController.fmu", start_values={"mode": 1})
+    system.add("plant", "AspiActuator.fmu", start_values={"x0": 1.8})
+    system.connect("plant.x", "controller.x")
+    system.connect("controller.v", "plant.v")
+    system.set_input("controller.xd", lambda t: 5 * math.sin(t))
+    result = simulate(system, stop_time=45, step_size=1e-3)
+    write_csv(result, "closed_loop.csv")
+
+The result is a numpy structured array like the one ``fmpy.simulate_fmu`` returns: a ``time``
+column and one column ``"<instance>.<variable>"`` per recorded variable (float64 for Real,
+int32 for Integer, bool for Boolean).
+
+Timing semantics (fixed step h, communication points t_k = t0 + k*h, k = 0..n)
+-----------------------------------------------------------------------------
+* Initialisation. The instances are initialised one after the other in the stepping order
+  (below): instantiate, set the start values, setupExperiment(t0, stop), enter initialisation
+  mode, set the inputs at t0 (external inputs evaluated at t0; connected inputs from instances
+  already initialised), exit initialisation mode, read its outputs. A connected input whose
+  source comes later in the order (a connection that closes a loop) keeps its start value
+  during initialisation; give it the source's initial value with ``start_values`` if that
+  matters (e.g. the controller's ``x`` = the plant's ``x0``).
+* Row 0 of the result holds the values read after initialisation, at t0.
+* Macro step k, [t_k, t_k+1), Gauss-Seidel (default): the instances are visited in order; each
+  gets its inputs -- external inputs at t_k, connected inputs from the latest value of their
+  source (the source's output at t_k+1 if the source came earlier in the order and has already
+  stepped, at t_k otherwise) -- then ``fmi2DoStep(t_k, h)``, then its outputs are read.
+* Macro step k, Jacobi: every instance gets its inputs from the values at t_k (external inputs
+  at t_k, connected inputs from the outputs read at the end of step k-1, or after
+  initialisation), then every instance steps, then all outputs are read.
+* Row k+1 holds what the FMUs report after step k, i.e. the values at t_k+1. For a recorded
+  *input* that is the value held over [t_k, t_k+1) (the value the FMU reports at t_k+1).
+* External inputs: a callable f(t) is called at each t_k; a 1-D array of length n+1 is sampled,
+  value k at t_k; an (m, 2) array of (t, value) rows is linearly interpolated at t_k (held
+  constant outside its time range); a scalar is constant. Over a macro step the value at its
+  start is held (the FMUs see zero-order hold inputs).
+
+Gauss-Seidel order
+------------------
+Instances are sorted topologically along the connections (a connection A.y -> B.u puts A before
+B). Where the connections form a loop, the connections whose source output has no direct
+feedthrough (its ``ModelStructure`` dependencies list no input) are left out of the ordering
+inside that loop: such an output is already known at t_k before its instance steps, so the
+instance reading it goes first. In the plant/controller loop the plant's measured ``x`` has no
+direct feedthrough, hence the controller goes first and its command computed from x(t_k)
+drives the plant over [t_k, t_k+1) without an extra sample of delay. If a loop remains
+(every output in it has direct feedthrough, or the FMU declares no dependencies, which FMI
+reads as "depends on all inputs"), the instance added first in that loop goes first. Ties are
+broken by the order of ``add``. ``simulate(order=[...])`` overrides the rule;
+``System.order()`` shows it.
+
+Step rejection with rollback
+----------------------------
+With ``rollback=True`` the master saves every instance's state (``fmi2GetFMUstate``) before
+each macro step. When an instance returns ``fmi2Discard``, every instance is restored and the
+interval is redone as two sweeps of h/2 (each of which may again be halved, up to
+``max_retries`` halvings), until the original communication point t_k+1 is reached; only
+then is row k+1 recorded. Without rollback a discard raises ``FMUError``.
+
+Errors
+------
+Unknown instances or variables, connections that are not output -> input or not of the same
+type, an input that is fed twice: ``ValueError`` naming the variable. An FMU call that fails:
+``FMUError`` (a ``RuntimeError``) naming the instance, the call, the time and the FMU's log.
+Every instance is terminated (where allowed) and freed on every path (try/finally);
+``open_instances()`` counts the instances currently alive in this process.
+
+The stepping loop lives in ``_run_steps`` alone so that a compiled fast path could replace it
+without changing results.
+"""
+
+from __future__ import annotations
+
+import collections
+import ctypes
+import difflib
+import math
+import numbers
+import os
+import shutil
+import sys
+import tempfile
+import time as _time
+import weakref
+from ctypes import byref, c_double, c_int, c_uint, POINTER
+
+import numpy as np
+
+__all__ = [
+    "System",
+    "simulate",
+    "write_csv",
+    "read_csv",
+    "FMUError",
+    "open_instances",
+]
+
+_STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
+_OK, _WARNING, _DISCARD, _ERROR, _FATAL = 0, 1, 2, 3, 4
+
+# ids of the instances currently instantiated and not yet freed (for leak checks)
+_OPEN: set = set()
+
+
+def open_instances() -> int:
+    """Number of FMU instances created by this module and not yet freed."""
+    return len(_OPEN)
+
+
+class FMUError(RuntimeError):
+    """An FMU call failed. Attributes: instance, function, status, time, log (list of str)."""
+
+    def __init__(self, instance, function, status, time=None, log=(), hint=""):
+        self.instance = instance
+        self.function = function
+        self.status = status
+        self.time = time
+        self.log = list(log)
+        label = _STATUS[status] if 0 <= status < len(_STATUS) else f"illegal status {status}"
+        where = f" at t = {time:.12g}" if time is not None else ""
+        msg = f"instance '{instance}': {function}{where} returned fmi2{label}"
+        if hint:
+            msg += f" ({hint})"
+        if self.log:
+            msg += "\nFMU log (last messages):\n  " + "\n  ".join(self.log[-10:])
+        else:
+            msg += "; the FMU logged nothing"
+        super().__init__(msg)
+
+
+# --------------------------------------------------------------------------------------------
+# configuration
+
+
+def _split(path):
+    if not isinstance(path, str) or "." not in path:
+        raise ValueError(f"'{path}': expected '<instance>.<variable>', e.g. 'plant.x'")
+    inst, var = path.split(".", 1)
+    return inst, var
+
+
+class _Model:
+    """One extracted FMU (shared by all instances of the same file)."""
+
+    def __init__(self, path, unzip_root):
+        from fmpy import extract, read_model_description
+
+        self.path = os.path.abspath(os.fspath(path))
+        if not os.path.isfile(self.path):
+            raise ValueError(f"FMU file not found: {self.path}")
+        md = read_model_description(self.path)
+        if md.fmiVersion != "2.0":
+            raise ValueError(f"{self.path}: FMI {md.fmiVersion} is not supported (FMI 2.0 only)")
+        if md.coSimulation is None:
+            raise ValueError(f"{self.path}: not a co-simulation FMU")
+        self.md = md
+        self.identifier = md.coSimulation.modelIdentifier
+        self.can_rollback = bool(md.coSimulation.canGetAndSetFMUstate)
+        self.unzip_dir = extract(self.path, unzipdir=tempfile.mkdtemp(dir=unzip_root))
+        self.variables = {v.name: v for v in md.modelVariables}
+        # outputs without direct feedthrough: ModelStructure dependencies list no input
+        inputs = {id(v) for v in md.modelVariables if v.causality == "input"}
+        self.no_feedthrough = set()
+        for u in md.outputs:
+            if u.dependencies is not None and not any(id(d) in inputs for d in u.dependencies):
+                self.no_feedthrough.add(u.variable.name)
+
+    def var(self, instance, name):
+        v = self.variables.get(name)
+        if v is None:
+            close = difflib.get_close_matches(name, list(self.variables), n=3)
+            hint = f"; did you mean {', '.join(repr(c) for c in close)}?" if close else ""
+            raise ValueError(
+                f"unknown variable '{instance}.{name}': {self.identifier} has no variable "
+                f"'{name}'{hint}")
+        if v.type not in ("Real", "Integer", "Boolean", "Enumeration"):
+            raise ValueError(f"'{instance}.{name}': {v.type} variables are not supported")
+        return v
+
+
+def _vtype(v):
+    return "Integer" if v.type == "Enumeration" else v.type
+
+
+class System:
+    """A set of named FMU instances, their connections and external inputs.
+
+    ``add(name, fmu_path, start_values=None)``, ``connect("a.y", "b.u")``,
+    ``set_input("b.w", values)``; then ``simulate(system, ...)`` (or ``system.simulate``).
+    The FMU files are extracted once when added; instances are created per simulation.
+    """
+
+    def __init__(self):
+        self._unzip_root = tempfile.mkdtemp(prefix="aspifmu-cosim-")
+        self._finalizer = weakref.finalize(self, shutil.rmtree, self._unzip_root, True)
+        self._models = {}          # abs path -> _Model
+        self.instances = {}        # name -> dict(model, start, intercept)
+        self.connections = []      # (src_inst, src_var, dst_inst, dst_var)
+        self.inputs = {}           # (inst, var) -> external input spec
+        self._fed = {}             # (inst, var) -> description of what feeds it
+
+    # -- context manager: remove the extracted files early
+    def close(self):
+        self._finalizer()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def add(self, name, fmu_path, start_values=None, intercept=None):
+        """Add an instance ``name`` of the FMU at ``fmu_path``.
+
+        start_values: {variable name: value} for parameters and inputs.
+        intercept: optional f(do_step) -> do_step', wrapping this instance's raw fmi2DoStep
+        (signature (component, t, h, noSetFMUStatePriorToCurrentPoint) -> status); meant for
+        fault injection in tests.
+        """
+        if not isinstance(name, str) or not name or "." in name:
+            raise ValueError(f"instance name {name!r}: must be a non-empty string without '.'")
+        if name in self.instances:
+            raise ValueError(f"instance '{name}' already exists")
+        key = os.path.abspath(os.fspath(fmu_path))
+        model = self._models.get(key)
+        if model is None:
+            model = self._models[key] = _Model(key, self._unzip_root)
+        self.instances[name] = {"model": model, "start": {}, "intercept": intercept}
+        for var, value in (start_values or {}).items():
+            self.set_start(f"{name}.{var}", value)
+        return self
+
+    def _var(self, path):
+        inst, name = _split(path)
+        if inst not in self.instances:
+            known = ", ".join(repr(n) for n in self.instances) or "none"
+            raise ValueError(f"unknown instance '{inst}' in '{path}' (instances: {known})")
+        return inst, self.instances[inst]["model"].var(inst, name)
+
+    def set_start(self, path, value):
+        """Start value of a parameter or input, e.g. ``set_start("plant.tau", 0.05)``."""
+        inst, v = self._var(path)
+        if v.causality not in ("parameter", "input") and not (
+                v.causality == "local" and v.variability in ("fixed", "tunable")):
+            raise ValueError(f"'{path}' is an {v.causality}: start values can only be given "
+                             "to parameters and inputs")
+        self.instances[inst]["start"][v.name] = _coerce(path, _vtype(v), value)
+
+    def _feed(self, inst, v, what):
+        key = (inst, v.name)
+        if key in self._fed:
+            raise ValueError(f"input '{inst}.{v.name}' is already fed by {self._fed[key]}; "
+                             f"cannot also feed it by {what}")
+        self._fed[key] = what
+
+    def connect(self, source, destination):
+        """Connect an output to an input of the same type: ``connect("plant.x", "ctrl.x")``."""
+        si, sv = self._var(source)
+        di, dv = self._var(destination)
+        if sv.causality != "output":
+            raise ValueError(f"cannot connect from '{source}': it is an {sv.causality}, "
+                             "connections go from an output to an input")
+        if dv.causality != "input":
+            raise ValueError(f"cannot connect to '{destination}': it is an {dv.causality}, "
+                             "connections go from an output to an input")
+        if _vtype(sv) != _vtype(dv):
+            raise ValueError(f"type mismatch: '{source}' is {sv.type}, '{destination}' is "
+                             f"{dv.type}")
+        if si == di:
+            raise ValueError(f"'{source}' -> '{destination}': an instance cannot feed itself")
+        self._feed(di, dv, f"connection from '{source}'")
+        self.connections.append((si, sv.name, di, dv.name))
+        return self
+
+    def set_input(self, destination, values):
+        """Feed an input from outside: a callable f(t), a scalar, a 1-D array sampled at the
+        communication points (length n+1), or an (m, 2) array of (t, value) rows that is
+        linearly interpolated."""
+        di, dv = self._var(destination)
+        if dv.causality != "input":
+            raise ValueError(f"'{destination}' is an {dv.causality}, not an input")
+        if not callable(values):
+            arr = np.asarray(values, dtype=float)
+            if arr.ndim > 2 or (arr.ndim == 2 and arr.shape[1] != 2):
+                raise ValueError(f"input '{destination}': expected a callable, a scalar, a 1-D "
+                                 f"array or (t, value) rows, got shape {arr.shape}")
+            if arr.ndim == 2 and np.any(np.diff(arr[:, 0]) < 0):
+                raise ValueError(f"input '{destination}': the table's times must not decrease")
+            values = arr
+        self._feed(di, dv, "an external input")
+        self.inputs[(di, dv.name)] = values
+        return self
+
+    # -- ordering
+    def order(self):
+        """The Gauss-Seidel order (list of instance names), see the module docstring."""
+        names = list(self.instances)
+        rank = {n: i for i, n in enumerate(names)}
+        edges = {}  # (a, b) -> list of source variable names
+        for si, sv, di, _ in self.connections:
+            edges.setdefault((si, di), []).append(sv)
+
+        def cut(a, b):  # may this edge be ignored when it closes a loop?
+            nf = self.instances[a]["model"].no_feedthrough
+            return all(v in nf for v in edges[(a, b)])
+
+        return _order(names, rank, set(edges), cut)
+
+    def simulate(self, stop_time, step_size, **kwargs):
+        return simulate(self, stop_time, step_size, **kwargs)
+
+
+def _coerce(path, vtype, value):
+    if vtype == "Real":
+        try:
+            return float(value)
+        except (TypeError, ValueError):
+            raise ValueError(f"'{path}' is Real, got {value!r}") from None
+    if vtype == "Boolean":
+        if isinstance(value, (bool, np.bool_)) or value in (0, 1):
+            return bool(value)
+        raise ValueError(f"'{path}' is Boolean, got {value!r}")
+    if isinstance(value, numbers.Integral) or (
+            isinstance(value, numbers.Real) and float(value).is_integer()):
+        return int(value)
+    raise ValueError(f"'{path}' is Integer, got {value!r}")
+
+
+def _sccs(nodes, succ):
+    """Strongly connected components (Tarjan), each as a list of nodes."""
+    index, low, stack, on, out = {}, {}, [], set(), []
+    counter = [0]
+
+    def visit(v):
+        index[v] = low[v] = counter[0]
+        counter[0] += 1
+        stack.append(v)
+        on.add(v)
+        for w in succ.get(v, ()):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            out.append(comp)
+
+    for v in nodes:
+        if v not in index:
+            visit(v)
+    return out
+
+
+def _order(nodes, rank, edges, cut):
+    """Topological order of nodes along edges, breaking loops as documented."""
+    edges = set(edges)
+    while True:
+        succ = {}
+        for a, b in edges:
+            succ.setdefault(a, []).append(b)
+        for a in succ:
+            succ[a].sort(key=rank.get)
+        loops = [c for c in _sccs(nodes, succ) if len(c) > 1]
+        if not loops:
+            break
+        for comp in loops:
+            members = set(comp)
+            inner = [e for e in edges if e[0] in members and e[1] in members]
+            removable = [e for e in inner if cut(*e)]
+            if removable:
+                edges -= set(removable)
+            else:  # the instance added first in the loop goes first
+                first = min(comp, key=rank.get)
+                edges -= {e for e in inner if e[1] == first}
+    # Kahn's algorithm, ties by add order
+    indeg = {n: 0 for n in nodes}
+    for a, b in edges:
+        indeg[b] += 1
+    ready = sorted((n for n in nodes if indeg[n] == 0), key=rank.get)
+    out = []
+    while ready:
+        n = ready.pop(0)
+        out.append(n)
+        for a, b in sorted(edges, key=lambda e: rank[e[1]]):
+            if a == n:
+                indeg[b] -= 1
+                if indeg[b] == 0:
+                    ready.append(b)
+                    ready.sort(key=rank.get)
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# instances
+
+
+class _Slave:
+    """One live FMU instance: fmpy's FMU2Slave plus the raw C functions for the hot loop."""
+
+    def __init__(self, name, model, intercept=None, debug_logging=False):
+        from fmpy.fmi2 import (FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE,
+                               fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE)
+        from fmpy import calloc, free
+
+        self.name = name
+        self.model = model
+        self.log = collections.deque(maxlen=200)
+        self.initialized = False
+        self.last_status = _OK
+        self.fmu = FMU2Slave(guid=model.md.guid, unzipDirectory=model.unzip_dir,
+                             modelIdentifier=model.identifier, instanceName=name)
+        self.component = None
+        f = self.fmu._functions
+        self.fns = f
+        self.doStep = f["fmi2DoStep"] if intercept is None else intercept(f["fmi2DoStep"])
+        self.setters = {"Real": f["fmi2SetReal"], "Integer": f["fmi2SetInteger"],
+                        "Boolean": f["fmi2SetBoolean"]}
+        self.getters = {"Real": f["fmi2GetReal"], "Integer": f["fmi2GetInteger"],
+                        "Boolean": f["fmi2GetBoolean"]}
+        log = self.log
+
+        def logger(env, instance_name, status, category, message):
+            label = _STATUS[status] if 0 <= status < len(_STATUS) else str(status)
+            cat = category.decode("utf-8", "replace") if category else ""
+            msg = message.decode("utf-8", "replace") if message else ""
+            log.append(f"[{label}] {cat}: {msg}" if cat else f"[{label}] {msg}")
+
+        cb = fmi2CallbackFunctions()
+        cb.logger = fmi2CallbackLoggerTYPE(logger)
+        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        try:
+            from fmpy.logging import addLoggerProxy  # formats the variadic message in C
+            addLoggerProxy(byref(cb))
+        except Exception:  # pragma: no cover - fmpy without its logging library
+            pass
+        self._callbacks = (cb, logger)
+        try:
+            self.fmu.instantiate(callbacks=cb, loggingOn=debug_logging)
+        except Exception:
+            self.fmu.freeLibrary()
+            raise FMUError(name, "fmi2Instantiate", _ERROR, log=self.log,
+                           hint="the FMU returned NULL") from None
+        self.component = self.fmu.component
+        _OPEN.add(id(self))
+        self.states = None
+
+    def check(self, function, status, t=None, hint=""):
+        self.last_status = status
+        if status > _WARNING:
+            raise FMUError(self.name, function, status, t, self.log, hint)
+
+    def call(self, fname, *args, t=None):
+        """Call an fmi2 function by name (raw, status checked)."""
+        self.check(fname, self.fns[fname](self.component, *args), t)
+
+    def set_values(self, vtype, names, values, t=None):
+        vars_ = [self.model.variables[n] for n in names]
+        vr = (c_uint * len(vars_))(*[v.valueReference for v in vars_])
+        ctype = c_double if vtype == "Real" else c_int
+        buf = (ctype * len(vars_))(*[ctype(v) for v in values])
+        status = self.setters[vtype](self.component, vr, len(vars_), buf)
+        if status > _WARNING:
+            self.check(f"fmi2Set{vtype}({', '.join(names)})", status, t)
+
+    def free(self):
+        """Terminate (when allowed) and free; never raises."""
+        if self.component is None:
+            return
+        try:
+            if self.states is not None:
+                for st in self.states:
+                    if st.value:
+                        self.fns["fmi2FreeFMUstate"](self.component, byref(st))
+            if self.initialized and self.last_status <= _WARNING:
+                self.fns["fmi2Terminate"](self.component)
+        except Exception:  # pragma: no cover
+            pass
+        finally:
+            try:
+                self.fns["fmi2FreeInstance"](self.component)
+            finally:
+                self.component = None
+                _OPEN.discard(id(self))
+                try:
+                    self.fmu.freeLibrary()
+                except Exception:  # pragma: no cover
+                    pass
+
+
+class _IO:
+    """A batch of same-typed variables of one instance moved in one set/get call."""
+
+    __slots__ = ("fn", "vr", "n", "buf", "ptr", "slots", "names", "vtype")
+
+    def __init__(self, fn, vtype, vars_, slots):
+        self.fn = fn
+        self.vtype = vtype
+        self.names = [v.name for v in vars_]
+        self.n = len(vars_)
+        self.vr = (c_uint * self.n)(*[v.valueReference for v in vars_])
+        dtype = np.float64 if vtype == "Real" else np.int32
+        self.buf = np.zeros(self.n, dtype=dtype)
+        self.ptr = self.buf.ctypes.data_as(POINTER(c_double if vtype == "Real" else c_int))
+        self.slots = np.asarray(slots, dtype=np.intp)
+
+
+# --------------------------------------------------------------------------------------------
+# external inputs
+
+
+def _ext_values(path, spec, times):
+    """Values of an external input at the communication points, and a function of t."""
+    n1 = len(times)
+    if callable(spec):
+        vals = np.array([float(spec(t)) for t in times], dtype=float)
+
+        def at(t, k):
+            return float(spec(t))
+    else:
+        arr = spec
+        if arr.ndim == 0:
+            vals = np.full(n1, float(arr))
+
+            def at(t, k):
+                return float(arr)
+        elif arr.ndim == 1:
+            if len(arr) != n1:
+                raise ValueError(
+                    f"input '{path}': a sampled array must have one value per communication "
+                    f"point ({n1} for this run), got {len(arr)}; or give (t, value) rows")
+            vals = arr.astype(float)
+
+            def at(t, k):
+                return float(vals[k])  # held over the macro step
+        else:
+            vals = np.interp(times, arr[:, 0], arr[:, 1])
+
+            def at(t, k):
+                return float(np.interp(t, arr[:, 0], arr[:, 1]))
+    return vals, at
+
+
+# --------------------------------------------------------------------------------------------
+# simulation
+
+
+def simulate(system, stop_time, step_size, start_time=0.0, algorithm="gauss-seidel",
+             order=None, outputs=None, rollback=False, max_retries=8, progress=None,
+             debug_logging=False, stats=None):
+    """Run a fixed-step co-simulation of ``system`` from start_time to stop_time.
+
+    algorithm: "gauss-seidel" (default) or "jacobi"; order: explicit Gauss-Seidel order
+    (list of instance names; default ``system.order()``); outputs: list of
+    "<instance>.<variable>" to record (default: every output of every instance, in the order
+    the instances were added); rollback/max_retries: step rejection on fmi2Discard (see the
+    module docstring); progress: True/False, or None = a tqdm bar on a terminal when the run
+    is expected to take longer than about 3 s; debug_logging: loggingOn of fmi2Instantiate;
+    stats: optional dict that receives run statistics (order, steps, retries, substeps,
+    wall_time).
+
+    Returns a numpy structured array with a ``time`` column and one column per recorded
+    variable; row k holds the values at t_k = start_time + k*step_size.
+    """
+    if not isinstance(system, System):
+        raise TypeError("simulate: the first argument must be a System")
+    if not system.instances:
+        raise ValueError("the system has no instances")
+    algorithm = str(algorithm).lower().replace("_", "-")
+    if algorithm in ("gs", "gaussseidel"):
+        algorithm = "gauss-seidel"
+    if algorithm not in ("gauss-seidel", "jacobi"):
+        raise ValueError(f"algorithm {algorithm!r}: use 'gauss-seidel' or 'jacobi'")
+    h = float(step_size)
+    t0, tend = float(start_time), float(stop_time)
+    if not (math.isfinite(h) and h > 0):
+        raise ValueError(f"step_size = {step_size!r}: must be a positive number")
+    if not (math.isfinite(t0) and math.isfinite(tend) and tend > t0):
+        raise ValueError(f"stop_time = {stop_time!r} must be greater than start_time = "
+                         f"{start_time!r}")
+    n = int(round((tend - t0) / h))
+    if n < 1 or abs(n * h - (tend - t0)) > 1e-9 * max(1.0, abs(tend - t0)):
+        raise ValueError(f"stop_time - start_time = {tend - t0!r} is not a multiple of "
+                         f"step_size = {h!r}")
+    times = t0 + h * np.arange(n + 1)
+
+    names = list(system.instances)
+    if order is None:
+        order = system.order()
+    else:
+        order = list(order)
+        if sorted(order) != sorted(names):
+            raise ValueError(f"order={order}: must list every instance once ({names})")
+    if rollback:
+        for nm in names:
+            if not system.instances[nm]["model"].can_rollback:
+                raise ValueError(f"rollback=True: instance '{nm}' "
+                                 f"({system.instances[nm]['model'].identifier}) cannot get "
+                                 "and set its FMU state")
+
+    # recorded variables
+    if outputs is None:
+        rec = [(nm, v.name) for nm in names
+               for v in system.instances[nm]["model"].md.modelVariables
+               if v.causality == "output" and _vtype(v) in ("Real", "Integer", "Boolean")]
+    else:
+        rec = []
+        for p in ([outputs] if isinstance(outputs, str) else outputs):
+            inst, v = system._var(p)
+            rec.append((inst, v.name))
+    if len(set(rec)) != len(rec):
+        raise ValueError("outputs: a variable is listed twice")
+
+    # value slots: every variable that is recorded, connected or fed from outside
+    slot = {}
+
+    def slot_of(key):
+        if key not in slot:
+            slot[key] = len(slot)
+        return slot[key]
+
+    for key in rec:
+        slot_of(key)
+    for si, sv, di, dv in system.connections:
+        slot_of((si, sv))
+    ext_keys = sorted(system.inputs, key=lambda k: (names.index(k[0]), k[1]))
+    ext_slots = np.array([slot_of(k) for k in ext_keys], dtype=np.intp)
+    ext_vals, ext_at = [], []
+    for key in ext_keys:
+        vals, at = _ext_values(f"{key[0]}.{key[1]}", system.inputs[key], times)
+        v = system.instances[key[0]]["model"].variables[key[1]]
+        if _vtype(v) != "Real":
+            vals = np.round(vals)
+        ext_vals.append(vals)
+        ext_at.append(at)
+    ext = np.column_stack(ext_vals) if ext_vals else np.zeros((n + 1, 0))
+
+    slaves = {}
+    t_wall = _time.perf_counter()
+    try:
+        # instantiate in add order
+        for nm in names:
+            cfg = system.instances[nm]
+            slaves[nm] = _Slave(nm, cfg["model"], cfg["intercept"], debug_logging)
+        plans = {}
+        fed = set(system.inputs) | {(c[2], c[3]) for c in system.connections}
+        rec_set = set(rec)
+        for nm in names:
+            s = slaves[nm]
+            model = s.model
+            sets, gets = {}, {}
+            for si, sv, di, dv in system.connections:
+                if di == nm:
+                    v = model.variables[dv]
+                    sets.setdefault(_vtype(v), []).append((v, slot[(si, sv)]))
+            for key in ext_keys:
+                if key[0] == nm:
+                    v = model.variables[key[1]]
+                    sets.setdefault(_vtype(v), []).append((v, slot[key]))
+            for key, sl in slot.items():
+                # outputs (and other read-only variables) are read after each step; fed
+                # inputs are set, and read back only when recorded
+                if key[0] == nm and (key not in fed or key in rec_set):
+                    v = model.variables[key[1]]
+                    gets.setdefault(_vtype(v), []).append((v, sl))
+            plans[nm] = (
+                [_IO(s.setters[t], t, [a for a, _ in l], [b for _, b in l])
+                 for t, l in sets.items()],
+                [_IO(s.getters[t], t, [a for a, _ in l], [b for _, b in l])
+                 for t, l in gets.items()],
+            )
+        vals = np.zeros(len(slot))
+        # start values of connected inputs' sources are unknown until initialised: use the
+        # destinations' own start values meanwhile
+        for si, sv, di, dv in system.connections:
+            st = system.instances[di]["start"].get(dv)
+            if st is None:
+                st = system.instances[di]["model"].variables[dv].start
+            try:
+                vals[slot[(si, sv)]] = float(st) if st is not None else 0.0
+            except ValueError:
+                vals[slot[(si, sv)]] = float(st.lower() == "true")
+        vals[ext_slots] = ext[0]
+
+        # initialise in the stepping order
+        for nm in order:
+            s = slaves[nm]
+            cfg = system.instances[nm]
+            by_type = {}
+            for var, value in cfg["start"].items():
+                by_type.setdefault(_vtype(s.model.variables[var]), []).append((var, value))
+            for vtype, items in by_type.items():
+                s.set_values(vtype, [a for a, _ in items], [b for _, b in items])
+            s.call("fmi2SetupExperiment", 0, c_double(0.0), c_double(t0), 1, c_double(tend),
+                   t=t0)
+            s.call("fmi2EnterInitializationMode", t=t0)
+            s.initialized = True
+            for io in plans[nm][0]:
+                _set(s, io, vals, t0)
+            s.call("fmi2ExitInitializationMode", t=t0)
+            for io in plans[nm][1]:
+                _get(s, io, vals, t0)
+
+        rec_slots = np.array([slot[k] for k in rec], dtype=np.intp)
+        out = np.empty((n + 1, len(rec)))
+        out[0] = vals[rec_slots]
+        seq = [(slaves[nm], plans[nm][0], plans[nm][1]) for nm in order]
+        info = {"order": list(order), "steps": n, "retries": 0, "substeps": 0}
+        _run_steps(seq, vals, out, rec_slots, ext, ext_slots, ext_at, times, h,
+                   algorithm == "jacobi", rollback, int(max_retries), progress, info)
+        info["wall_time"] = _time.perf_counter() - t_wall
+        if stats is not None:
+            stats.update(info)
+    finally:
+        for nm in reversed(names):
+            if nm in slaves:
+                slaves[nm].free()
+
+    # structured result
+    dtypes = [("time", np.float64)]
+    for inst, var in rec:
+        vt = _vtype(system.instances[inst]["model"].variables[var])
+        dtypes.append((f"{inst}.{var}", {"Real": np.float64, "Integer": np.int32,
+                                         "Boolean": np.bool_}[vt]))
+    result = np.empty(n + 1, dtype=dtypes)
+    result["time"] = times
+    for j, (inst, var) in enumerate(rec):
+        col = out[:, j]
+        result[f"{inst}.{var}"] = col if dtypes[j + 1][1] is np.float64 else (
+            col != 0 if dtypes[j + 1][1] is np.bool_ else np.round(col))
+    return result
+
+
+def _set(s, io, vals, t):
+    io.buf[:] = vals[io.slots]
+    st = io.fn(s.component, io.vr, io.n, io.ptr)
+    if st > _WARNING:
+        s.check(f"fmi2Set{io.vtype}({', '.join(io.names)})", st, t)
+
+
+def _get(s, io, vals, t):
+    st = io.fn(s.component, io.vr, io.n, io.ptr)
+    if st > _WARNING:
+        s.check(f"fmi2Get{io.vtype}({', '.join(io.names)})", st, t)
+    vals[io.slots] = io.buf
+
+
+class _Discard(Exception):
+    def __init__(self, slave, t, h):
+        self.slave, self.t, self.h = slave, t, h
+
+
+def _run_steps(seq, vals, out, rec_slots, ext, ext_slots, ext_at, times, h, jacobi, rollback,
+               max_retries, progress, info):
+    """The stepping loop (the only place where time advances). seq: [(slave, sets, gets)] in
+    order; vals: current value of every slot; out[k] receives vals[rec_slots] at t_k."""
+    n = len(times) - 1
+    tlist = times.tolist()
+    no_prior = 0 if rollback else 1
+    bar = None
+    auto = progress is None
+    if progress is True:
+        bar = _make_bar(n, 0)
+    wall0 = _time.perf_counter()
+    next_check = 256
+
+    # Gauss-Seidel: each instance is one group (set, step, get, then the next instance);
+    # Jacobi: all instances form one group (all set from the values at t, all step, all get).
+    groups = [seq] if jacobi else [[entry] for entry in seq]
+
+    def sweep(t, hh):
+        """One sweep over [t, t + hh) with the current slot values."""
+        for group in groups:
+            for s, sets, gets in group:
+                for io in sets:
+                    io.buf[:] = vals[io.slots]
+                    st = io.fn(s.component, io.vr, io.n, io.ptr)
+                    if st > 1:
+                        s.check(f"fmi2Set{io.vtype}({', '.join(io.names)})", st, t)
+            for s, sets, gets in group:
+                st = s.doStep(s.component, t, hh, no_prior)
+                if st > 1:
+                    if st == 2 and rollback:
+                        raise _Discard(s, t, hh)
+                    s.check("fmi2DoStep", st, t, _hint(st, t, hh))
+            for s, sets, gets in group:
+                for io in gets:
+                    st = io.fn(s.component, io.vr, io.n, io.ptr)
+                    if st > 1:
+                        s.check(f"fmi2Get{io.vtype}({', '.join(io.names)})", st, t + hh)
+                    vals[io.slots] = io.buf
+
+    if rollback:
+        from fmpy.fmi2 import fmi2FMUstate
+        for s, _, _ in seq:
+            s.states = [fmi2FMUstate() for _ in range(max_retries + 1)]
+
+    def save(level, t):
+        for s, _, _ in seq:
+            s.call("fmi2GetFMUstate", byref(s.states[level]), t=t)
+        return vals.copy()
+
+    def restore(level, saved, t):
+        for s, _, _ in seq:
+            s.call("fmi2SetFMUstate", s.states[level], t=t)
+        vals[:] = saved
+
+    def refine(t, hh, level, k):
+        """Redo [t, t + hh) as two halves, each halved again on discard."""
+        if level > max_retries:
+            raise _Discard(None, t, hh)
+        half = hh / 2
+        for j in range(2):
+            ts = t + j * half
+            if len(ext_slots):
+                vals[ext_slots] = [f(ts, k) for f in ext_at]
+            saved = save(level, ts)
+            info["substeps"] += 1
+            try:
+                sweep(ts, half)
+            except _Discard:
+                info["retries"] += 1
+                restore(level, saved, ts)
+                refine(ts, half, level + 1, k)
+
+    try:
+        for k in range(n):
+            t = tlist[k]
+            if len(ext_slots):
+                vals[ext_slots] = ext[k]
+            if rollback:
+                saved = save(0, t)
+                try:
+                    sweep(t, h)
+                except _Discard as d:
+                    info["retries"] += 1
+                    restore(0, saved, t)
+                    try:
+                        refine(t, h, 1, k)
+                    except _Discard as d2:
+                        s = d.slave
+                        raise FMUError(s.name, "fmi2DoStep", _DISCARD, d2.t, s.log,
+                                       f"still discarded with step {d2.h:.3g} after "
+                                       f"{max_retries} halvings of {h:.3g}") from None
+            else:
+                sweep(t, h)
+            out[k + 1] = vals[rec_slots]
+            if k == next_check:
+                next_check += 256
+                if bar is not None:
+                    bar.update(k + 1 - bar.n)
+                elif auto:
+                    elapsed = _time.perf_counter() - wall0
+                    if elapsed * n / (k + 1) > 3.0 and sys.stderr.isatty():
+                        bar = _make_bar(n, k + 1)
+                        auto = False
+        if bar is not None:
+            bar.update(n - bar.n)
+    finally:
+        if bar is not None:
+            bar.close()
+
+
+def _hint(status, t, h):
+    if status == _DISCARD:
+        return "the FMU rejected the step; simulate(..., rollback=True) retries it with smaller steps"
+    return f"step [{t:.12g}, {t + h:.12g})"
+
+
+def _make_bar(total, initial):
+    from tqdm import tqdm
+    return tqdm(total=total, initial=initial, unit="step", desc="co-simulation",
+                leave=False, mininterval=0.5)
+
+
+# --------------------------------------------------------------------------------------------
+# CSV
+
+
+def write_csv(result, path):
+    """Write a structured result array as CSV (header row of quoted names, full precision)."""
+    names = result.dtype.names
+    cols = []
+    for nm in names:
+        col = result[nm]
+        if col.dtype == np.bool_:
+            cols.append(col.astype(int).astype(str))
+        elif np.issubdtype(col.dtype, np.integer):
+            cols.append(col.astype(str))
+        else:
+            cols.append(np.char.mod("%.17g", col))
+    with open(path, "w", newline="") as f:
+        f.write(",".join(f'"{nm}"' for nm in names) + "\n")
+        for row in zip(*cols):
+            f.write(",".join(row) + "\n")
+    return path
+
+
+def read_csv(path):
+    """Read a CSV with a header row into a structured float array (names unquoted)."""
+    with open(path) as f:
+        header = f.readline().strip()
+    names = [h.strip().strip('"') for h in header.split(",")]
+    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    if data.shape[1] != len(names):
+        raise ValueError(f"{path}: {len(names)} header names but {data.shape[1]} columns")
+    out = np.empty(len(data), dtype=[(nm, np.float64) for nm in names])
+    for j, nm in enumerate(names):
+        out[nm] = data[:, j]
+    return out
