@@ -1,0 +1,54 @@
+/* sensor.c: quantisation and seeded Gaussian noise of the displacement sensor. */
+#include "sensor.h"
+
+#include <math.h>
+#include <stdio.h>
+
+static uint64_t splitmix64(uint64_t z)
+{
+    z += 0x9e3779b97f4a7c15ULL;
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+    return z ^ (z >> 31);
+}
+
+void sensor_rng_seed(SensorRng *rng, int seed)
+{
+    rng->key = splitmix64((uint64_t)(int64_t)seed ^ 0x5eed5eed5eed5eedULL);
+    rng->counter = 0;
+}
+
+/* uniform in (0, 1]: 53 random bits */
+static double next_uniform(SensorRng *rng)
+{
+    uint64_t z = splitmix64(rng->key + 0x9e3779b97f4a7c15ULL * ++rng->counter);
+    return ((double)(z >> 11) + 1.0) * (1.0 / 9007199254740992.0);
+}
+
+double sensor_gaussian(SensorRng *rng)
+{
+    const double two_pi = 6.283185307179586476925286766559;
+    double u1 = next_uniform(rng);
+    double u2 = next_uniform(rng);
+    return sqrt(-2.0 * log(u1)) * cos(two_pi * u2);
+}
+
+int sensor_check(double resolution, double noise_std, char *msg, size_t msg_size)
+{
+    const char *name = NULL;
+    double value = 0.0;
+    if (!isfinite(resolution) || resolution < 0.0) { name = "sensorResolution"; value = resolution; }
+    else if (!isfinite(noise_std) || noise_std < 0.0) { name = "noiseStd"; value = noise_std; }
+    if (!name) return 0;
+    if (msg && msg_size > 0)
+        snprintf(msg, msg_size, "%s = %g: must be finite and >= 0 (0 = ideal sensor)", name, value);
+    return 1;
+}
+
+double sensor_measure(double x_true, double resolution, double noise_std, SensorRng *rng)
+{
+    double y = x_true;
+    if (noise_std > 0.0) y += noise_std * sensor_gaussian(rng);
+    if (resolution > 0.0) y = resolution * round(y / resolution);
+    return y;
+}

@@ -1,0 +1,33 @@
+/* sensor.h: the displacement sensor of the experiment (MODEL.md section 7): the true x
+ * plus seeded Gaussian noise, quantised to the sensor's resolution,
+ *     x_meas = Q(x + noiseStd * n_k),   Q(y) = res * round(y / res)   (res = 0: Q(y) = y),
+ * i.e. noise enters before the ADC. n_k is a standard normal sample from a counter-based
+ * generator (splitmix64 of seed and a draw counter, Box-Muller), so the whole stream is
+ * determined by the two integers in SensorRng: saving and restoring them (they live in
+ * the model data, hence in the FMU state) reproduces the noise exactly. No draws are
+ * made while noiseStd = 0. */
+#ifndef ASPI_SENSOR_H
+#define ASPI_SENSOR_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+typedef struct {
+    uint64_t key;      /* derived from the seed */
+    uint64_t counter;  /* number of 64-bit outputs used so far */
+} SensorRng;
+
+/* Starts the stream of the given seed (any int; distinct seeds give distinct streams). */
+void sensor_rng_seed(SensorRng *rng, int seed);
+
+/* Next standard normal sample (uses two 64-bit outputs). */
+double sensor_gaussian(SensorRng *rng);
+
+/* Checks the sensor settings. Returns 0 when valid, else non-zero with a message that
+ * starts with the variable name ("sensorResolution = -1: ..."). */
+int sensor_check(double resolution, double noise_std, char *msg, size_t msg_size);
+
+/* The measurement of x_true (draws one sample when noise_std > 0). */
+double sensor_measure(double x_true, double resolution, double noise_std, SensorRng *rng);
+
+#endif
