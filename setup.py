@@ -1,0 +1,104 @@
+"""Build of the aspifmu package (metadata lives in pyproject.toml).
+
+Two things need code here:
+
+* The C core of fmu_src/sources/ is compiled as a static library (build_clib) with the
+  project's strict flags, so that -Werror applies to our C files only and not to the
+  code Cython generates for aspifmu._core, which links that library.
+* The whole fmu_src/ tree is copied into the package as aspifmu/_fmu_src/, so that an
+  installed (non-editable) package can still build the FMUs from their sources.
+  Editable installs skip the copy: aspifmu.fmubuild finds <repo>/fmu_src directly.
+"""
+import os
+import shutil
+import sys
+
+import numpy
+from Cython.Build import cythonize
+from setuptools import Extension, setup
+from setuptools.command.build_ext import build_ext as _build_ext
+from setuptools.command.build_py import build_py as _build_py
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+FMU_SRC = "fmu_src"
+CORE_DIR = os.path.join(FMU_SRC, "sources")
+CORE_SOURCES = [os.path.join(CORE_DIR, name + ".c")
+                for name in ("aspi_params", "hysteresis", "inverse", "dynamics")]
+CORE_CFLAGS = ["-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-O2", "-fPIC"]
+
+# Keep relative paths: setuptools rejects absolute source paths in a build from a
+# checkout, and pip runs setup.py with the project folder as working directory.
+os.chdir(HERE)
+missing = [src for src in CORE_SOURCES if not os.path.exists(src)]
+if missing:
+    sys.exit("aspifmu: C core sources missing: " + ", ".join(missing)
+             + " (run the build from a complete checkout of the repository)")
+
+
+class build_py(_build_py):
+    """build_py that also ships fmu_src/ as package data aspifmu/_fmu_src/."""
+
+    def run(self):
+        super().run()
+        if getattr(self, "editable_mode", False):
+            return  # editable: the package finds <repo>/fmu_src itself
+        target = os.path.join(self.build_lib, "aspifmu", "_fmu_src")
+        if os.path.exists(target):
+            shutil.rmtree(target)
+        shutil.copytree(FMU_SRC, target,
+                        ignore=shutil.ignore_patterns("__pycache__", "*.o", "*.so", "*.fmu"))
+
+    def get_outputs(self, include_bytecode=1):
+        outputs = list(super().get_outputs(include_bytecode))
+        if not getattr(self, "editable_mode", False):
+            target = os.path.join(self.build_lib, "aspifmu", "_fmu_src")
+            for root, _dirs, files in os.walk(FMU_SRC):
+                rel = os.path.relpath(root, FMU_SRC)
+                outputs.extend(os.path.normpath(os.path.join(target, rel, f)) for f in files)
+        return outputs
+
+
+class build_ext(_build_ext):
+    """build_ext that always builds the C core library first (also for a bare
+    `setup.py build_ext --inplace`, which would otherwise skip build_clib)."""
+
+    def run(self):
+        self.run_command("build_clib")
+        super().run()
+
+
+def readme():
+    path = os.path.join(HERE, "README.md")
+    if not os.path.exists(path):
+        return ""
+    with open(path, encoding="utf-8") as fh:
+        return fh.read()
+
+
+core_lib = ("aspicore", {
+    "sources": CORE_SOURCES,
+    "include_dirs": [CORE_DIR],
+    "cflags": CORE_CFLAGS,
+})
+
+extensions = [
+    Extension(
+        "aspifmu._core",
+        sources=["python/aspifmu/_core.pyx"],
+        include_dirs=[CORE_DIR, numpy.get_include()],
+        libraries=["aspicore", "m"],  # static core first, then libm it needs
+        define_macros=[("NPY_NO_DEPRECATED_API", "NPY_1_7_API_VERSION")],
+        depends=CORE_SOURCES + [os.path.join(CORE_DIR, h + ".h")
+                                for h in ("aspi_params", "hysteresis", "inverse", "dynamics")],
+    )
+]
+
+setup(
+    long_description=readme(),
+    long_description_content_type="text/markdown",
+    libraries=[core_lib],
+    ext_modules=cythonize(extensions, language_level=3,
+                          compiler_directives={"boundscheck": False, "wraparound": False,
+                                               "cdivision": True, "initializedcheck": False}),
+    cmdclass={"build_py": build_py, "build_ext": build_ext},
+)
