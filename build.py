@@ -1,0 +1,38 @@
+"""Builds every FMU of fmu_src/ into build/fmus/ (python build.py [--force] [--out DIR] [IDS...]).
+
+The logic lives in aspifmu.fmubuild; this script only makes it runnable from a checkout
+without installing the package first."""
+import argparse
+import sys
+from pathlib import Path
+
+import importlib.util
+
+HERE = Path(__file__).resolve().parent
+
+# Load aspifmu/fmubuild.py on its own: building the FMUs must not need the package's
+# compiled extension (aspifmu/__init__ imports it).
+_spec = importlib.util.spec_from_file_location("aspifmu_fmubuild", HERE / "python" / "aspifmu" / "fmubuild.py")
+fmubuild = importlib.util.module_from_spec(_spec)
+sys.modules[_spec.name] = fmubuild  # dataclasses look the module up by name
+_spec.loader.exec_module(fmubuild)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("ids", nargs="*", help="model identifiers (default: every fmu_src/<Id>/model.c)")
+    ap.add_argument("--out", default=str(HERE / "build" / "fmus"), help="output folder (default: build/fmus)")
+    ap.add_argument("--force", action="store_true", help="rebuild even when nothing changed")
+    args = ap.parse_args(argv)
+    try:
+        fmus = fmubuild.build_fmus(args.out, ids=args.ids or None, force=args.force)
+    except RuntimeError as exc:
+        print(f"build.py: {exc}", file=sys.stderr)
+        return 1
+    for model_id, path in fmus.items():
+        print(f"{model_id}: {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
