@@ -119,7 +119,7 @@ static const ModelVariable variables[] = {
     PAR("a0", ppc.a0, 612, 0.0, "1/s", "initial aHat"),
     PAR("D0", ppc.D0, 613, 0.0, "um/s", "initial DHat"),
     PAR("zetaMin", ppc.zetaMin, 614, 0.01, "s", "projection: lower bound of zetaHat (> 0)"),
-    PAR("zetaMax", ppc.zetaMax, 615, 1.0, "s", "projection: upper bound of zetaHat"),
+    PAR("zetaMax", ppc.zetaMax, 615, 0.3, "s", "projection: upper bound of zetaHat"),
     PAR("DMax", ppc.DMax, 616, 20.0, "um/s", "projection: upper bound of DHat"),
     PAR("satWidth", ppc.satWidth, 617, 1.0, "",
         "boundary layer of the robust term: sat(z1 / satWidth) (the paper: 1)"),
@@ -213,6 +213,13 @@ static int initialize(void *data, double t0, char *msg, size_t msg_size)
 static int do_step(void *data, double t, double h, char *msg, size_t msg_size)
 {
     ControllerData *d = (ControllerData *)data;
+    /* defensive: a deserialized state could carry counts outside the arrays */
+    if (d->est.nPlay < 0 || d->est.nPlay > ASPI_MAX_PLAY || d->est.nShift < 0 ||
+        d->est.nShift > ASPI_MAX_SHIFT || (d->mode != 0 && d->mode != 1)) {
+        snprintf(msg, msg_size, "nPlay = %d, nShift = %d, mode = %d: out of range", d->est.nPlay,
+                 d->est.nShift, d->mode);
+        return MODEL_ERROR;
+    }
     if (check_inputs(d, msg, msg_size) != MODEL_OK)
         return MODEL_ERROR;
     if (!isfinite(t) || !isfinite(h) || h < 0.0) {
