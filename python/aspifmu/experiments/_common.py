@@ -30,7 +30,8 @@ class Row:
     paper: str
     this_run: str
     holds: Optional[bool]   # None: shown for comparison only, not a pass/fail claim
-    figure: str = ""        # file name of this run's figure (set by the report)
+    paper_figure: str = ""  # the paper's figure, e.g. "Fig. 9" (default: the experiment's)
+    figure: str = ""        # this run's PNG (aspifmu.report's file name; default: the first)
 
     @property
     def verdict(self) -> str:

@@ -31,15 +31,17 @@ V_LIMIT = 6.0              # A
 
 def closed_loop(fmus, stop_time=45.0, step=1e-3, tau=0.1, x0=1.8, model=None,
                 resolution=0.0, noise=0.0, seed=1, amplitude=5.0, frequency=None,
-                algorithm="gauss-seidel", controller=None, weight_scale=1.0, progress=None):
-    """One closed-loop co-simulation. model: the controller's AspiParameters (None: its
+                algorithm="gauss-seidel", controller=None, weight_scale=1.0, mode=1,
+                progress=None):
+    """One closed-loop co-simulation (mode 1; mode 0 runs the compensator alone, which
+    ignores the fed-back x). model: the controller's AspiParameters (None: its
     default, the actuator's); weight_scale scales the *actuator's* true weights (model
     mismatch); frequency: of xd = A sin(w t) in Hz (None: w = 1 rad/s as in the paper);
     controller: extra controller start values. Returns (cosim result, tracking array)."""
     from .. import paper_parameters
 
     w = 1.0 if frequency is None else 2 * np.pi * frequency
-    ctrl = {"mode": 1, "x": x0}
+    ctrl = {"mode": int(mode), "x": x0}
     if model is not None:
         ctrl.update(start_values(model))
     ctrl.update(controller or {})
@@ -86,11 +88,14 @@ def assess(track, label, steady_from=40.0):
                                      track["funnelUp"] - track["e"])))
     return [
         Row(NAME, f"error stays in the funnel ({label})", "Mlow rho < e < Mup rho",
-            f"{'yes' if inside else 'no'} (smallest margin {margin:.3g} um)", inside),
+            f"{'yes' if inside else 'no'} (smallest margin {margin:.3g} um)", inside, "Fig. 14",
+            "closed_loop_error.png"),
         Row(NAME, f"max |e| over {steady_from:g}-{stop:g} s ({label})",
-            f"~{PAPER_STEADY_ERROR} um", f"{e_late:.3f} um", bool(e_late <= PAPER_STEADY_ERROR)),
+            f"~{PAPER_STEADY_ERROR} um", f"{e_late:.3f} um", bool(e_late <= PAPER_STEADY_ERROR),
+            "Fig. 14", "closed_loop_error.png"),
         Row(NAME, f"current |v| ({label})", "~3 A (limit 6 A)",
-            f"max {v_max:.2f} A, after 5 s {v_steady:.2f} A", bool(v_max <= V_LIMIT)),
+            f"max {v_max:.2f} A, after 5 s {v_steady:.2f} A", bool(v_max <= V_LIMIT), "Fig. 16",
+            "closed_loop_current.png"),
     ]
 
 

@@ -60,12 +60,13 @@ def run(fmus, quick=False, identified=None, amplitudes=AMPLITUDES, step=1e-3, pr
             if label == "exact":
                 rows.append(Row(NAME, f"max |u - u_d|, exact model, B1 = {b1:g} um",
                                 "exactly linear (simulation)", f"{r:.1e} um",
-                                bool(r <= EXACT_TOLERANCE)))
+                                bool(r <= EXACT_TOLERANCE), "Fig. 13", "compensation.png"))
         if label == "identified":
             rel = ", ".join(f"{100 * residuals[(label, b)] / b:.2g} %" for b in amplitudes)
             rows.append(Row(NAME, "max |u - u_d| / B1, identified model, "
                             f"B1 = {', '.join(f'{b:g}' for b in amplitudes)} um",
-                            "hardware: a small residual loop", rel, None))
+                            "hardware: a small residual loop", rel, None, "Fig. 13",
+                            "compensation_error.png"))
     return ExperimentResult(NAME, "Open-loop inverse compensation", rows, data,
                             {"residuals": residuals})
 

@@ -60,7 +60,7 @@ def run(fmus, quick=False, amplitudes=AMPLITUDES, step=1e-3, progress=None):
         holds = bool(grid[i] < 0 and (paper is None or abs(g[i] - paper) <= TOLERANCE * paper))
         rows.append(Row(NAME, f"peak hysteresis gap, B0 = {b0:g} A",
                         f"at v < 0, ~{paper:g} um" if paper else "at v < 0",
-                        f"{g[i]:.2f} um at v = {grid[i]:.2f} A", holds))
+                        f"{g[i]:.2f} um at v = {grid[i]:.2f} A", holds, "Fig. 9", "gap.png"))
     return ExperimentResult(NAME, "Hysteresis loops and gap (left asymmetry)", rows, data,
                             {"peaks": peaks})
 
