@@ -15,14 +15,8 @@ import textwrap
 import numpy as np
 import pytest
 from fmpy import extract, read_model_description
-from fmpy.fmi2 import (
-    FMU2Slave,
-    fmi2CallbackAllocateMemoryTYPE,
-    fmi2CallbackFreeMemoryTYPE,
-    fmi2CallbackFunctions,
-    fmi2CallbackLoggerTYPE,
-)
-from fmpy import calloc, free
+
+from fmu_harness import Slave, fmi2Error, fmi2Warning
 
 CTRL, ACT = "AspiController", "AspiActuator"
 
@@ -45,60 +39,20 @@ def unzipped(fmus, tmp_path_factory):
     return out
 
 
-class Instance:
-    """One FMU instance with a message-collecting logger and fast raw get/set/doStep."""
+def instance(unzipped, fmu_id, start=None, name=None):
+    """A logging instance (fmu_harness.Slave) in initialization mode with start values set."""
+    _md, unzip_dir = unzipped[fmu_id]
+    inst = Slave(unzip_dir, name=name or fmu_id, logging_on=True, unzipdir=unzip_dir)
+    inst.fmu.setupExperiment(startTime=0.0)
+    inst.fmu.enterInitializationMode()
+    inst.set(**(start or {}))
+    return inst
 
-    def __init__(self, unzipped, fmu_id, start=None, name=None):
-        md, unzip_dir = unzipped[fmu_id]
-        self.md = md
-        self.vars = {v.name: v for v in md.modelVariables}
-        self.messages = []  # (status, category, text)
-        self.slave = FMU2Slave(guid=md.guid, unzipDirectory=unzip_dir,
-                               modelIdentifier=md.coSimulation.modelIdentifier,
-                               instanceName=name or fmu_id)
-        cb = fmi2CallbackFunctions()
-        cb.logger = fmi2CallbackLoggerTYPE(self._log)
-        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        self._cb = cb
-        self.slave.instantiate(callbacks=cb, loggingOn=True)
-        self.f = self.slave._functions
-        self.c = self.slave.component
-        self.slave.setupExperiment(startTime=0.0)
-        self.slave.enterInitializationMode()
-        for k, value in (start or {}).items():
-            self.set(k, value)
 
-    def _log(self, env, instance, status, category, message):
-        self.messages.append((status, category.decode(), message.decode()))
-
-    def set(self, name, value):
-        v = self.vars[name]
-        if v.type == "Real":
-            self.slave.setReal([v.valueReference], [float(value)])
-        elif v.type == "Integer":
-            self.slave.setInteger([v.valueReference], [int(value)])
-        else:
-            self.slave.setBoolean([v.valueReference], [bool(value)])
-
-    def get(self, name):
-        v = self.vars[name]
-        if v.type == "Real":
-            return self.slave.getReal([v.valueReference])[0]
-        if v.type == "Integer":
-            return self.slave.getInteger([v.valueReference])[0]
-        return bool(self.slave.getBoolean([v.valueReference])[0])
-
-    def real_port(self, names):
-        vr = (ctypes.c_uint * len(names))(*[self.vars[n].valueReference for n in names])
-        return vr, (ctypes.c_double * len(names))()
-
-    def warnings(self):
-        return [m for m in self.messages if m[0] == 1]
-
-    def free(self):
-        self.slave.terminate()
-        self.slave.freeInstance()
+def real_port(inst, names):
+    """Value references and a value buffer for raw fmi2GetReal/fmi2SetReal calls."""
+    vr = (ctypes.c_uint * len(names))(*[inst.vr(n) for n in names])
+    return vr, (ctypes.c_double * len(names))()
 
 
 class Loop:
@@ -108,19 +62,17 @@ class Loop:
     def __init__(self, unzipped, h, xd, dxd, ctrl=None, act=None):
         self.h = h
         self.xd, self.dxd = xd, dxd
-        self.ctrl = Instance(unzipped, CTRL, ctrl)
-        self.act = Instance(unzipped, ACT, act)
-        self.act.slave.exitInitializationMode()
+        self.ctrl = instance(unzipped, CTRL, ctrl)
+        self.act = instance(unzipped, ACT, act)
+        self.act.fmu.exitInitializationMode()
         self.x = self.act.get("x")
-        self.ctrl.set("x", self.x)
-        self.ctrl.set("xd", float(xd(0.0)))
-        self.ctrl.set("dxd", float(dxd(0.0)))
-        self.ctrl.slave.exitInitializationMode()
+        self.ctrl.set(x=self.x, xd=float(xd(0.0)), dxd=float(dxd(0.0)))
+        self.ctrl.fmu.exitInitializationMode()
         self.k = 0  # steps done
-        self._cin = self.ctrl.real_port(["x", "xd", "dxd"])
-        self._cout = self.ctrl.real_port(CTRL_OUTPUTS)
-        self._ain = self.act.real_port(["v"])
-        self._aout = self.act.real_port(["x", "u"])
+        self._cin = real_port(self.ctrl, ["x", "xd", "dxd"])
+        self._cout = real_port(self.ctrl, CTRL_OUTPUTS)
+        self._ain = real_port(self.act, ["v"])
+        self._aout = real_port(self.act, ["x", "u"])
         self.warning_steps = 0
 
     def run(self, n):
@@ -138,7 +90,7 @@ class Loop:
         avr, ain = self._ain
         aovr, aout = self._aout
         nout = len(CTRL_OUTPUTS)
-        fc, fa = self.ctrl.f, self.act.f
+        fc, fa = self.ctrl.fmu._functions, self.act.fmu._functions
         c, a = self.ctrl.c, self.act.c
         set_c, step_c, get_c = fc["fmi2SetReal"], fc["fmi2DoStep"], fc["fmi2GetReal"]
         set_a, step_a, get_a = fa["fmi2SetReal"], fa["fmi2DoStep"], fa["fmi2GetReal"]
@@ -171,6 +123,16 @@ class Loop:
         out.update({name: rec[:, j] for j, name in enumerate(CTRL_OUTPUTS)})
         out["inFunnel"] = self.ctrl.get("inFunnel")
         return out
+
+    def save(self):
+        """FMU states of both instances and the loop's own position (step, last x)."""
+        return self.ctrl.fmu.getFMUstate(), self.act.fmu.getFMUstate(), self.k, self.x
+
+    def restore(self, saved):
+        cstate, astate, self.k, _x = saved
+        self.ctrl.fmu.setFMUstate(cstate)
+        self.act.fmu.setFMUstate(astate)
+        self.x = self.act.get("x")  # the measurement the controller sees next
 
     def free(self):
         self.ctrl.free()
@@ -266,14 +228,12 @@ def test_mode0_out_of_reach_clamps_to_the_limit_and_reports_the_residual(unzippe
 
 def test_initial_outputs_are_those_of_the_first_step(unzipped):
     xd, dxd = sine(5.0, 1.0)
-    ctrl = Instance(unzipped, CTRL)
+    ctrl = instance(unzipped, CTRL, {"x": 1.8, "dxd": 5.0})
     try:
-        ctrl.set("x", 1.8)
-        ctrl.set("dxd", 5.0)
-        ctrl.slave.exitInitializationMode()
+        ctrl.fmu.exitInitializationMode()
         before = [ctrl.get(n) for n in CTRL_OUTPUTS]
         assert before[0] != 0.0 and ctrl.get("inFunnel") is True
-        ctrl.slave.doStep(0.0, 1e-3)
+        ctrl.fmu.doStep(0.0, 1e-3)
         after = [ctrl.get(n) for n in CTRL_OUTPUTS]
         assert before == after
     finally:
@@ -369,16 +329,14 @@ def test_started_outside_the_funnel(unzipped, start):
 
 
 def test_absurd_finite_inputs_give_finite_outputs(unzipped):
-    ctrl = Instance(unzipped, CTRL)
+    ctrl = instance(unzipped, CTRL)
     try:
-        ctrl.slave.exitInitializationMode()
+        ctrl.fmu.exitInitializationMode()
         t = 0.0
         for x, xd, dxd in [(1e300, -1e300, 1e308), (-1e308, 1e308, -1e308), (1e6, 0.0, 0.0),
                            (0.0, 0.0, 0.0), (5e-324, 0.0, 1e-300)]:
-            ctrl.set("x", x)
-            ctrl.set("xd", xd)
-            ctrl.set("dxd", dxd)
-            ctrl.slave.doStep(t, 1e-3)
+            ctrl.set(x=x, xd=xd, dxd=dxd)
+            ctrl.fmu.doStep(t, 1e-3)
             t += 1e-3
             values = [ctrl.get(n) for n in CTRL_OUTPUTS]
             assert all(math.isfinite(v) for v in values), (x, xd, dxd, values)
@@ -386,3 +344,177 @@ def test_absurd_finite_inputs_give_finite_outputs(unzipped):
         assert ctrl.get("inFunnel") is False
     finally:
         ctrl.free()
+
+
+# ------------------------------------------------------------ parameter checks -----
+
+INVALID = [  # (variable, value, the name the log line must start with)
+    ("rhoInf", 0.0, "rhoInf"), ("rhoInf", -0.1, "rhoInf"), ("rho0", 0.05, "rho0"),
+    ("lambda", -1.0, "lambda"), ("Mlow", 0.0, "Mlow"), ("Mlow", 2.0, "Mlow"), ("Mup", 0.0, "Mup"),
+    ("Mup", -1.0, "Mup"), ("vMin", 6.0, "vMin"), ("vMax", -7.0, "vMin"), ("k1", -1.0, "k1"),
+    ("etaZeta", -1.0, "etaZeta"), ("GammaA", -0.5, "GammaA"), ("etaD", -40.0, "etaD"),
+    ("zetaMin", 0.0, "zetaMin"), ("zetaMin", -0.01, "zetaMin"), ("zetaMax", 0.005, "zetaMax"),
+    ("zeta0", 0.5, "zeta0"), ("zeta0", 0.001, "zeta0"), ("DMax", -1.0, "DMax"), ("D0", -1.0, "D0"),
+    ("D0", 30.0, "D0"), ("satWidth", 0.0, "satWidth"), ("mode", 2, "mode"), ("mode", -1, "mode"),
+    ("k1", math.nan, "k1"), ("rho0", math.inf, "rho0"), ("a0", math.nan, "a0"), ("vMax", math.inf, "vMax"),
+    ("Mlow", -math.inf, "Mlow"), ("zetaMax", math.nan, "zetaMax"), ("DMax", math.inf, "DMax"),
+    ("p0", 0.0, "p0"), ("p[3]", -0.1, "p[3]"), ("r[2]", -1.0, "r[2]"), ("r[5]", 1.0, "r[5]"),
+    ("q[2]", -1.0, "q[2]"), ("c[1]", 0.0, "c[1]"), ("nPlay", 17, "nPlay"), ("nShift", -1, "nShift"),
+    ("g1", -1.0, "g1"), ("g2", math.nan, "g2"), ("R1", 0.0, "R1"), ("x", math.nan, "x"),
+    ("xd", math.inf, "xd"),
+]
+
+
+@pytest.mark.parametrize("name,value,reported", INVALID, ids=[f"{n}={v}" for n, v, _ in INVALID])
+def test_invalid_parameter_is_refused_naming_it(unzipped, name, value, reported):
+    ctrl = instance(unzipped, CTRL, {name: value})
+    try:
+        assert ctrl.status("exitInitializationMode") == fmi2Error
+        errors = ctrl.errors()
+        assert errors and f"{reported} = " in errors[-1], errors
+        # the log line starts with the variable (after the function's prefix)
+        assert errors[-1].split(": ", 1)[1].startswith(f"{reported} = "), errors[-1]
+    finally:
+        ctrl.free()
+
+
+def test_valid_edge_parameters_are_accepted(unzipped):
+    ctrl = instance(unzipped, CTRL, {"rho0": 0.07, "lambda": 0.0, "k1": 0.0, "etaD": 0.0,
+                                     "DMax": 0.0, "zetaMin": 0.1, "zetaMax": 0.1, "mode": 0})
+    try:
+        assert ctrl.status("exitInitializationMode") == 0
+    finally:
+        ctrl.free()
+
+
+def test_non_finite_input_at_do_step_is_refused_and_state_kept(unzipped):
+    xd, dxd = sine(5.0, 1.0)
+    loop = Loop(unzipped, 1e-3, xd, dxd, act={"x0": 1.8, "tau": 0.1})
+    try:
+        loop.run(100)
+        before = [loop.ctrl.get(n) for n in CTRL_OUTPUTS]
+        loop.ctrl.set(dxd=math.nan)
+        assert loop.ctrl.status("doStep", 0.1, 1e-3) == fmi2Error
+        assert "dxd" in loop.ctrl.last_error()
+        assert [loop.ctrl.get(n) for n in CTRL_OUTPUTS] == before
+    finally:
+        loop.free()
+
+
+# ------------------------------------------------------------------ FMU state -----
+
+def test_fmu_state_round_trip_reproduces_the_closed_loop_bit_identically(unzipped):
+    """Closed loop with sensor noise (its stream is actuator state): from a point saved at
+    20 s, setFMUstate and serialize -> deserialize into fresh instances both continue
+    exactly as the uninterrupted run."""
+    xd, dxd = sine(5.0, 1.0)
+    act = {"x0": 1.8, "tau": 0.1, "sensorResolution": 0.03553, "noiseStd": 0.02, "seed": 3}
+    loop = Loop(unzipped, 1e-3, xd, dxd, act=act)
+    fresh = Loop(unzipped, 1e-3, xd, dxd, act=act)
+    try:
+        loop.run(20000)
+        saved = loop.save()
+        blobs = (loop.ctrl.fmu.serializeFMUstate(saved[0]), loop.act.fmu.serializeFMUstate(saved[1]))
+        reference = loop.run(5000)
+        loop.restore(saved)
+        again = loop.run(5000)
+        fresh.restore((fresh.ctrl.fmu.deSerializeFMUstate(blobs[0]), fresh.act.fmu.deSerializeFMUstate(blobs[1]),
+                       saved[2], saved[3]))
+        revived = fresh.run(5000)
+        for name in ["t", "x", "u"] + CTRL_OUTPUTS:
+            np.testing.assert_array_equal(again[name], reference[name], err_msg=name)
+            np.testing.assert_array_equal(revived[name], reference[name], err_msg=name)
+        # the adaptive estimates are part of the state: they moved during the saved stretch
+        assert reference["aHat"][0] != reference["aHat"][-1]
+    finally:
+        loop.free()
+        fresh.free()
+
+
+CHILD_SEQUENCES = """
+import math
+ctrl = FMUS["AspiController"]
+res = {}
+
+def fresh(init=True):
+    s = H.Slave(ctrl, logging_on=True)
+    if init:
+        s.init(x=1.8)
+    return s
+
+s = fresh(init=False)
+res["doStep in Instantiated"] = s.status("doStep", 0.0, 1e-3)
+s = fresh(init=False)
+s.fmu.setupExperiment(startTime=0.0)
+s.fmu.enterInitializationMode()
+res["doStep in InitializationMode"] = s.status("doStep", 0.0, 1e-3)
+s = fresh()
+res["exitInitializationMode twice"] = s.status("exitInitializationMode")
+s = fresh()
+res["set fixed parameter k1 after init"] = s.status("setReal", [s.vr("k1")], [1.0])
+s = fresh()
+res["set integer parameter mode after init"] = s.status("setInteger", [s.vr("mode")], [0])
+s = fresh()
+res["set output v"] = s.status("setReal", [s.vr("v")], [1.0])
+s = fresh()
+res["unknown value reference"] = s.status("getReal", [99999])
+s = fresh()
+res["doStep at a wrong time"] = s.status("doStep", 1.0, 1e-3)
+s = fresh()
+res["doStep with h = 0"] = s.status("doStep", 0.0, 0.0)
+s = fresh()
+res["doStep with h = nan"] = s.status("doStep", 0.0, math.nan)
+s = fresh()
+s.fmu.terminate()
+res["doStep after terminate"] = s.status("doStep", 0.0, 1e-3)
+s = fresh()
+st = s.fmu.getFMUstate()
+s.fmu.freeFMUstate(st)
+res["setFMUstate of a freed state"] = s.status("setFMUstate", st)
+s = fresh()
+import ctypes
+res["setFMUstate of NULL"] = s.status("setFMUstate", ctypes.c_void_p())
+print(json.dumps(res))
+"""
+
+
+def test_illegal_call_sequences_return_error_without_crashing(fmus, run_child):
+    out = json.loads(run_child(CHILD_SEQUENCES, fmus).strip().splitlines()[-1])
+    assert len(out) == 13
+    assert all(status == fmi2Error for status in out.values()), out
+
+
+CHILD_BLOBS = """
+s = H.Slave(FMUS["AspiController"], logging_on=True)
+s.init(x=1.8, xd=0.0, dxd=5.0)
+for k in range(200):
+    s.fmu.doStep(k * 1e-3, 1e-3)
+blob = s.fmu.serializeFMUstate(s.fmu.getFMUstate())
+a = H.Slave(FMUS["AspiActuator"], logging_on=True)
+a.init()
+foreign = a.fmu.serializeFMUstate(a.fmu.getFMUstate())
+res = {"size": len(blob)}
+def load(data):
+    t = H.Slave(FMUS["AspiController"], logging_on=True)
+    t.init()
+    try:
+        st = t.fmu.deSerializeFMUstate(data)
+    except H.FMICallException as exc:
+        return exc.status
+    return t.status("setFMUstate", st)
+positions = sorted(set([0, 7, 8, 12, 16, 24, 32, 40, 80, len(blob) // 2, len(blob) - 9, len(blob) - 1]))
+res["flipped"] = [load(blob[:i] + bytes([blob[i] ^ 0x10]) + blob[i + 1:]) for i in positions]
+res["truncated"] = [load(blob[:n]) for n in (0, 1, 8, 31, len(blob) // 2, len(blob) - 1)]
+res["extended"] = load(blob + bytes(1))
+res["foreign"] = load(foreign)
+res["valid"] = load(blob)
+print(json.dumps(res))
+"""
+
+
+def test_corrupted_serialized_states_are_refused(fmus, run_child):
+    out = json.loads(run_child(CHILD_BLOBS, fmus).strip().splitlines()[-1])
+    assert out["valid"] == 0
+    assert out["flipped"] and all(s == fmi2Error for s in out["flipped"]), out
+    assert all(s == fmi2Error for s in out["truncated"]), out
+    assert out["extended"] == fmi2Error and out["foreign"] == fmi2Error
