@@ -31,6 +31,14 @@ STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
 fmi2OK, fmi2Warning, fmi2Discard, fmi2Error = 0, 1, 2, 3
 
 
+def fnv1a(data: bytes) -> int:
+    """FNV-1a 64, the checksum of the glue's serialized FMU states (for crafting blobs)."""
+    h = 0xcbf29ce484222325
+    for b in data:
+        h = ((h ^ b) * 0x100000001b3) & 0xFFFFFFFFFFFFFFFF
+    return h
+
+
 def make_callbacks(messages: list) -> fmi2CallbackFunctions:
     """fmi2CallbackFunctions whose logger appends (status, category, message) to messages."""
 
