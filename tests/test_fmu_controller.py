@@ -73,6 +73,7 @@ class Loop:
         self._cout = real_port(self.ctrl, CTRL_OUTPUTS)
         self._ain = real_port(self.act, ["v"])
         self._aout = real_port(self.act, ["x", "u"])
+        self._evals = (ctypes.c_uint * 1)(self.ctrl.vr("inverseEvaluations")), (ctypes.c_int * 1)()
         self.warning_steps = 0
 
     def run(self, n):
@@ -85,6 +86,9 @@ class Loop:
         rec_x = np.empty(n)
         rec_u = np.empty(n)
         rec = np.empty((n, len(CTRL_OUTPUTS)))
+        rec_evals = np.empty(n, dtype=int)
+        evr, evals = self._evals
+        get_ci = self.ctrl.fmu._functions["fmi2GetInteger"]
         cvr, cin = self._cin
         covr, cout = self._cout
         avr, ain = self._ain
@@ -109,6 +113,8 @@ class Loop:
                     raise RuntimeError(f"controller fmi2DoStep failed at t = {tk}: {self.ctrl.messages[-3:]}")
                 self.warning_steps += 1
             get_c(c, covr, nout, cout)
+            get_ci(c, evr, 1, evals)
+            rec_evals[i] = evals[0]
             ain[0] = cout[0]
             set_a(a, avr, 1, ain)
             if step_a(a, tk, h, 1):
@@ -119,7 +125,7 @@ class Loop:
             rec[i] = cout
         self.x = x
         self.k += n
-        out = {"t": t, "x": rec_x, "xd": np.asarray(xd), "u": rec_u}
+        out = {"t": t, "x": rec_x, "xd": np.asarray(xd), "u": rec_u, "inverseEvaluations": rec_evals}
         out.update({name: rec[:, j] for j, name in enumerate(CTRL_OUTPUTS)})
         out["inFunnel"] = self.ctrl.get("inFunnel")
         return out
@@ -291,11 +297,13 @@ def test_mode1_closed_loop_stays_in_the_funnel(unzipped, case):
     late = np.max(np.abs(e[t >= 40.0]))
     vmax = np.max(np.abs(r["v"]))
     print(f"\n{case}: max|e| over 40-45 s = {late:.4f} um, max|v| = {vmax:.3f} A, "
-          f"zetaHat(45) = {r['zetaHat'][-1]:.4f}, aHat(45) = {r['aHat'][-1]:.4f}, DHat(45) = {r['DHat'][-1]:.3f}")
+          f"zetaHat(45) = {r['zetaHat'][-1]:.4f}, aHat(45) = {r['aHat'][-1]:.4f}, DHat(45) = {r['DHat'][-1]:.3f}, "
+          f"inverse evaluations mean {r['inverseEvaluations'].mean():.2f} max {r['inverseEvaluations'].max()}")
     assert late <= PAPER_ERROR
     assert late <= (0.1 if "noise" not in case else 0.25)  # measured x: includes the noise
     assert vmax <= V_LIMIT
     assert np.max(np.abs(r["inverseResidual"])) <= 1e-9  # u_d was reachable throughout
+    assert 1 <= r["inverseEvaluations"].min() and r["inverseEvaluations"].max() <= 64  # bounded work
     # projection keeps the estimates in their bounds
     start = {v.name: float(v.start) for v in unzipped[CTRL][0].modelVariables if v.causality == "parameter"}
     assert np.all((r["zetaHat"] >= start["zetaMin"]) & (r["zetaHat"] <= start["zetaMax"]))
