@@ -124,7 +124,7 @@
     <!-- 84 --><ScalarVariable name="a0" valueReference="612" description="initial aHat" causality="parameter" variability="fixed" initial="exact"><Real unit="1/s" start="0.0"/></ScalarVariable>
     <!-- 85 --><ScalarVariable name="D0" valueReference="613" description="initial DHat" causality="parameter" variability="fixed" initial="exact"><Real unit="um/s" start="0.0"/></ScalarVariable>
     <!-- 86 --><ScalarVariable name="zetaMin" valueReference="614" description="projection: lower bound of zetaHat (&gt; 0)" causality="parameter" variability="fixed" initial="exact"><Real unit="s" start="0.01"/></ScalarVariable>
-    <!-- 87 --><ScalarVariable name="zetaMax" valueReference="615" description="projection: upper bound of zetaHat" causality="parameter" variability="fixed" initial="exact"><Real unit="s" start="1.0"/></ScalarVariable>
+    <!-- 87 --><ScalarVariable name="zetaMax" valueReference="615" description="projection: upper bound of zetaHat" causality="parameter" variability="fixed" initial="exact"><Real unit="s" start="0.3"/></ScalarVariable>
     <!-- 88 --><ScalarVariable name="DMax" valueReference="616" description="projection: upper bound of DHat" causality="parameter" variability="fixed" initial="exact"><Real unit="um/s" start="20.0"/></ScalarVariable>
     <!-- 89 --><ScalarVariable name="satWidth" valueReference="617" description="boundary layer of the robust term: sat(z1 / satWidth) (the paper: 1)" causality="parameter" variability="fixed" initial="exact"><Real start="1.0"/></ScalarVariable>
   </ModelVariables>
