@@ -526,3 +526,42 @@ def test_corrupted_serialized_states_are_refused(fmus, run_child):
     assert out["flipped"] and all(s == fmi2Error for s in out["flipped"]), out
     assert all(s == fmi2Error for s in out["truncated"]), out
     assert out["extended"] == fmi2Error and out["foreign"] == fmi2Error
+
+
+# -------------------------------------------------- the law, checked against §8 -----
+
+def test_outputs_follow_the_law_of_model_md_section_8(unzipped):
+    """Independent check of the implemented law (signs and r1 factors of MODEL.md section 8)
+    from the FMU's outputs: u_d at each sample and the exact held-right-hand-side update of
+    the estimates between samples, with the projection."""
+    h = 1e-3
+    r = paper_closed_loop(unzipped, h, scaled_weights(1.15), T=12.0)
+    k1, eta_zeta, gamma_a, eta_d, zmin, zmax, dmax = 45.0, 1.0, 1.0, 40.0, 0.01, 0.3, 20.0
+    t, x, e, rho, z1 = r["t"], r["x"], r["e"], r["rho"], r["z1"]
+    zeta, a, d = r["zetaHat"], r["aHat"], r["DHat"]
+    s = e / rho
+    np.testing.assert_allclose(z1, 0.5 * np.log((s - MLOW) / (MUP - s)), rtol=1e-12, atol=1e-15)
+    r1 = (1 / (2 * rho)) * (1 / (s - MLOW) + 1 / (MUP - s))
+    drho = -LAMBDA * (RHO0 - RHOINF) * np.exp(-LAMBDA * t)
+    ud1 = -k1 * z1 / r1 + 5 * np.cos(t) + e * drho / rho - a * x - d * np.clip(z1, -1, 1)
+    np.testing.assert_allclose(r["ud"], zeta * ud1, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(a[1:], a[:-1] + h * gamma_a * r1[:-1] * z1[:-1] * x[:-1], rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(zeta[1:], np.clip(zeta[:-1] - h * eta_zeta * r1[:-1] * z1[:-1] * ud1[:-1], zmin, zmax),
+                               rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(d[1:], np.clip(d[:-1] + h * eta_d * r1[:-1] * np.abs(z1[:-1]), 0, dmax),
+                               rtol=1e-12, atol=1e-14)
+    # both projections were active during the run
+    assert np.any(zeta == zmax) and np.any(d == dmax)
+
+
+def test_committed_model_description_is_the_generated_one(fmus):
+    import zipfile
+    from pathlib import Path
+    committed = (Path(__file__).resolve().parent.parent / "fmu_src" / CTRL / "modelDescription.xml").read_text("utf-8")
+    with zipfile.ZipFile(fmus[CTRL]) as zf:
+        generated = zf.read("modelDescription.xml").decode("utf-8")
+        doc = zf.read("documentation/index.html").decode("utf-8")
+        names = set(zf.namelist())
+    assert committed == generated, "fmu_src/AspiController/modelDescription.xml is stale: run python build.py"
+    assert "Deviations from the paper" in doc and "Worst case" in doc
+    assert {"sources/ppc.c", "sources/ppc.h", "sources/model.c", "sources/inverse.c"} <= names
