@@ -3,6 +3,7 @@
 References come from the C core through aspifmu (hysteresis, first-order filter), never
 from a Python re-implementation. Crash-prone call sequences run in child processes
 (fmu_harness.run_child), so a segfault or abort fails the test instead of pytest."""
+import ctypes
 import math
 import os
 import shutil
@@ -213,6 +214,14 @@ def test_timing_after_initialization_and_in_initialization_mode(unzipdir):
     s.fmu.enterInitializationMode()
     u_expected = aspifmu.hysteresis(aspifmu.paper_parameters(), [2.5])[0]
     assert (s.get("x"), s.get("u")) == (1.25, u_expected)  # calculated initial outputs
+    s.set(tau=-1.0)
+    assert s.get("tau") == -1.0  # parameters are read without evaluating the model
+    assert s.status("fmi2GetReal", s.c, (ctypes.c_uint * 1)(11), 1, (ctypes.c_double * 1)()) == fmi2Error
+    assert "cannot compute initial values: tau = -1" in s.last_error()
+    s.fmu.reset()
+    s.set(v=2.5, x0=1.25)
+    s.fmu.setupExperiment(startTime=3.0)
+    s.fmu.enterInitializationMode()
     s.fmu.exitInitializationMode()
     assert (s.get("x"), s.get("u")) == (1.25, u_expected)
     s.set(v=-1.0)  # no direct feedthrough
@@ -665,7 +674,7 @@ def test_build_skips_unchanged_and_rebuilds_on_force(tmp_path):
     os.utime(first, ns=(0, 0))
     forced = fmubuild.build_fmus(out, ids=[ACT], force=True, update_sources=False)[ACT]
     assert forced.stat().st_mtime_ns != 0
-    assert fmubuild.model_ids() >= [ACT] or ACT in fmubuild.model_ids()
+    assert ACT in fmubuild.model_ids()
 
 
 def test_build_reports_compiler_errors_and_unknown_models(tmp_path, monkeypatch):

@@ -249,12 +249,21 @@ static const char *check_table(const ModelInterface *m, char *buf, size_t n)
     return NULL;
 }
 
-/* The data a get reads: in InitializationMode the outputs are evaluated on the scratch
- * copy by the model's initialize, so that calculated initial values are available. */
-static const void *data_for_get(Instance *inst, const char *fn, int *ok)
+/* The data a get of these variables reads: in InitializationMode, when an output or
+ * local is requested, the model's initialize evaluates them on the scratch copy, so that
+ * calculated initial values are available. */
+static const void *data_for_get(Instance *inst, const char *fn, ModelVarType type,
+                                const fmi2ValueReference vr[], size_t nvr, int *ok)
 {
+    size_t i;
+    int calculated = 0;
     *ok = 1;
     if (inst->g.state != ST_INIT_MODE) return inst->data;
+    for (i = 0; i < nvr; i++) {
+        const ModelVariable *v = find_var(inst->model, type, vr[i]);
+        if (v->causality == MV_OUTPUT || v->causality == MV_LOCAL) calculated = 1;
+    }
+    if (!calculated) return inst->data;
     memcpy(inst->scratch, inst->data, inst->model->data_size);
     inst->msg[0] = '\0';
     if (inst->model->initialize(inst->scratch, inst->g.start_time, inst->msg, sizeof inst->msg) == MODEL_ERROR) {
@@ -276,7 +285,7 @@ static fmi2Status get_values(fmi2Component c, const char *fn, ModelVarType type,
     for (i = 0; i < nvr; i++)
         if (!find_var(inst->model, type, vr[i]))
             return fail(inst, fn, "unknown value reference %u (no %s variable has it)", vr[i], type_name(type));
-    data = data_for_get(inst, fn, &ok);
+    data = data_for_get(inst, fn, type, vr, nvr, &ok);
     if (!ok) return fmi2Error;
     for (i = 0; i < nvr; i++) {
         const ModelVariable *v = find_var(inst->model, type, vr[i]);
