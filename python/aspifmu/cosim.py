@@ -40,20 +40,31 @@ Timing semantics (fixed step h, communication points t_k = t0 + k*h, k = 0..n)
 * External inputs: a callable f(t) is called at each t_k; a 1-D array of length n+1 is sampled,
   value k at t_k; an (m, 2) array of (t, value) rows is linearly interpolated at t_k (held
   constant outside its time range); a scalar is constant. Over a macro step the value at its
-  start is held (the FMUs see zero-order hold inputs).
+  start is held (the FMUs see zero-order hold inputs), also in the sub-steps of a rollback.
 
 Gauss-Seidel order
 ------------------
-Instances are sorted topologically along the connections (a connection A.y -> B.u puts A before
-B). Where the connections form a loop, the connections whose source output has no direct
-feedthrough (its ``ModelStructure`` dependencies list no input) are left out of the ordering
-inside that loop: such an output is already known at t_k before its instance steps, so the
-instance reading it goes first. In the plant/controller loop the plant's measured ``x`` has no
-direct feedthrough, hence the controller goes first and its command computed from x(t_k)
-drives the plant over [t_k, t_k+1) without an extra sample of delay. If a loop remains
-(every output in it has direct feedthrough, or the FMU declares no dependencies, which FMI
-reads as "depends on all inputs"), the instance added first in that loop goes first. Ties are
-broken by the order of ``add``. ``simulate(order=[...])`` overrides the rule;
+A connection A.y -> B.u puts A before B (B then reads y after A has stepped). Where the
+connections form a loop (a strongly connected set of instances) some connection must be
+read one step late ("cut"): its consumer, stepping first, reads the source's value at t_k.
+The master picks, among all orders of the loop's instances, the one whose cut connections
+cost least, where cutting a connection from
+
+* a continuous output without direct feedthrough (ModelStructure lists no input among its
+  dependencies) costs 1: it is a sample of a state at t_k, e.g. a plant's measured x --
+  reading x(t_k) for the step [t_k, t_k+1) is ordinary sample-and-hold;
+* a discrete output without direct feedthrough costs 10: a command held over the next step
+  would be applied one step late;
+* an output with direct feedthrough (or without declared dependencies, which FMI reads as
+  "depends on every input") costs 100: an algebraic loop is broken.
+
+Among equally cheap orders, instances fed by external inputs (``set_input``: the loop's
+reference, i.e. the controller) come first, then the order of ``add``. In the paper's loop
+the plant's x (continuous, no feedthrough) and the controller's v are both cheap to cut, and
+the controller, fed with the reference xd, goes first: its command computed from x(t_k)
+drives the plant over [t_k, t_k+1) without an extra sample of delay. Instances outside loops
+follow the connections (ties: external inputs first, then add order); loops of more than 8
+instances are ordered greedily. ``simulate(order=[...])`` overrides the rule;
 ``System.order()`` shows it.
 
 Step rejection with rollback
@@ -81,6 +92,7 @@ from __future__ import annotations
 import collections
 import ctypes
 import difflib
+import itertools
 import math
 import numbers
 import os
@@ -171,6 +183,15 @@ class _Model:
         for u in md.outputs:
             if u.dependencies is not None and not any(id(d) in inputs for d in u.dependencies):
                 self.no_feedthrough.add(u.variable.name)
+
+    def cut_cost(self, output):
+        """Price of reading this output one communication step late (see the module
+        docstring): 1 for a continuous output without direct feedthrough (a sample of a
+        state, e.g. a plant's measured x), 10 for a discrete one (a command held over the
+        next step), 100 with direct feedthrough (an algebraic loop is broken)."""
+        if output not in self.no_feedthrough:
+            return 100
+        return 1 if self.variables[output].variability == "continuous" else 10
 
     def var(self, instance, name):
         v = self.variables.get(name)
@@ -302,16 +323,14 @@ class System:
     def order(self):
         """The Gauss-Seidel order (list of instance names), see the module docstring."""
         names = list(self.instances)
-        rank = {n: i for i, n in enumerate(names)}
-        edges = {}  # (a, b) -> list of source variable names
+        fed = {inst for inst, _ in self.inputs}
+        # the tie-break: instances fed from outside first, then the order of add()
+        key = {n: (0 if n in fed else 1, i) for i, n in enumerate(names)}
+        cost = {}  # (a, b) -> price of reading a's outputs one step late in b
         for si, sv, di, _ in self.connections:
-            edges.setdefault((si, di), []).append(sv)
-
-        def cut(a, b):  # may this edge be ignored when it closes a loop?
-            nf = self.instances[a]["model"].no_feedthrough
-            return all(v in nf for v in edges[(a, b)])
-
-        return _order(names, rank, set(edges), cut)
+            c = self.instances[si]["model"].cut_cost(sv)
+            cost[(si, di)] = max(cost.get((si, di), 0), c)
+        return _order(names, key, cost)
 
     def simulate(self, stop_time, step_size, **kwargs):
         return simulate(self, stop_time, step_size, **kwargs)
@@ -365,42 +384,55 @@ def _sccs(nodes, succ):
     return out
 
 
-def _order(nodes, rank, edges, cut):
-    """Topological order of nodes along edges, breaking loops as documented."""
-    edges = set(edges)
-    while True:
-        succ = {}
-        for a, b in edges:
-            succ.setdefault(a, []).append(b)
-        for a in succ:
-            succ[a].sort(key=rank.get)
-        loops = [c for c in _sccs(nodes, succ) if len(c) > 1]
-        if not loops:
-            break
-        for comp in loops:
-            members = set(comp)
-            inner = [e for e in edges if e[0] in members and e[1] in members]
-            removable = [e for e in inner if cut(*e)]
-            if removable:
-                edges -= set(removable)
-            else:  # the instance added first in the loop goes first
-                first = min(comp, key=rank.get)
-                edges -= {e for e in inner if e[1] == first}
-    # Kahn's algorithm, ties by add order
-    indeg = {n: 0 for n in nodes}
-    for a, b in edges:
-        indeg[b] += 1
-    ready = sorted((n for n in nodes if indeg[n] == 0), key=rank.get)
+def _order(nodes, key, cost, brute_force_max=8):
+    """Order nodes so that edge (a, b) puts a before b where possible; inside a loop
+    (strongly connected component) choose the order whose backward ("cut") edges cost
+    least, ties broken by comparing the members' keys position by position."""
+    succ = {}
+    for a, b in cost:
+        succ.setdefault(a, []).append(b)
+    comps = _sccs(nodes, succ)
+    comp_of = {n: i for i, c in enumerate(comps) for n in c}
+    # order inside each component
+    inner = []
+    for comp in comps:
+        if len(comp) == 1:
+            inner.append(comp)
+            continue
+        members = set(comp)
+        edges = {e: c for e, c in cost.items() if e[0] in members and e[1] in members}
+        if len(comp) <= brute_force_max:
+            def score(perm):
+                pos = {n: i for i, n in enumerate(perm)}
+                back = sum(c for (a, b), c in edges.items() if pos[a] > pos[b])
+                return (back, [key[n] for n in perm])
+            inner.append(list(min(itertools.permutations(sorted(comp, key=key.get)),
+                                  key=score)))
+        else:  # greedy: next the node whose still-unplaced feeders cost least to cut
+            left, perm = set(comp), []
+            while left:
+                n = min(left, key=lambda m: (sum(c for (a, b), c in edges.items()
+                                                 if b == m and a in left and a != m), key[m]))
+                perm.append(n)
+                left.discard(n)
+            inner.append(perm)
+    # components in topological order (Kahn), ties by their best key
+    dag = {(comp_of[a], comp_of[b]) for a, b in cost if comp_of[a] != comp_of[b]}
+    indeg = {i: 0 for i in range(len(comps))}
+    for _, j in dag:
+        indeg[j] += 1
+    ckey = {i: min(key[n] for n in comps[i]) for i in range(len(comps))}
+    ready = sorted((i for i in indeg if indeg[i] == 0), key=ckey.get)
     out = []
     while ready:
-        n = ready.pop(0)
-        out.append(n)
-        for a, b in sorted(edges, key=lambda e: rank[e[1]]):
-            if a == n:
+        i = ready.pop(0)
+        out += inner[i]
+        for a, b in sorted(dag):
+            if a == i:
                 indeg[b] -= 1
                 if indeg[b] == 0:
                     ready.append(b)
-                    ready.sort(key=rank.get)
+                    ready.sort(key=ckey.get)
     return out
 
 
@@ -436,18 +468,17 @@ class _Slave:
         def logger(env, instance_name, status, category, message):
             label = _STATUS[status] if 0 <= status < len(_STATUS) else str(status)
             cat = category.decode("utf-8", "replace") if category else ""
-            msg = message.decode("utf-8", "replace") if message else ""
+            msg = message.decode("utf-8", "replace").replace("%%", "%") if message else ""
             log.append(f"[{label}] {cat}: {msg}" if cat else f"[{label}] {msg}")
 
+        # One logger per instance, taking the message as the FMU passes it. (fmpy's
+        # addLoggerProxy, which would expand printf arguments passed as varargs, keeps a
+        # single process-wide target, so messages of several instances would mix; this
+        # project's FMUs pass formatted messages with '%' escaped as '%%'.)
         cb = fmi2CallbackFunctions()
         cb.logger = fmi2CallbackLoggerTYPE(logger)
         cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        try:
-            from fmpy.logging import addLoggerProxy  # formats the variadic message in C
-            addLoggerProxy(byref(cb))
-        except Exception:  # pragma: no cover - fmpy without its logging library
-            pass
         self._callbacks = (cb, logger)
         try:
             self.fmu.instantiate(callbacks=cb, loggingOn=debug_logging)
@@ -524,35 +555,18 @@ class _IO:
 
 
 def _ext_values(path, spec, times):
-    """Values of an external input at the communication points, and a function of t."""
-    n1 = len(times)
+    """Values of an external input at the communication points."""
     if callable(spec):
-        vals = np.array([float(spec(t)) for t in times], dtype=float)
-
-        def at(t, k):
-            return float(spec(t))
-    else:
-        arr = spec
-        if arr.ndim == 0:
-            vals = np.full(n1, float(arr))
-
-            def at(t, k):
-                return float(arr)
-        elif arr.ndim == 1:
-            if len(arr) != n1:
-                raise ValueError(
-                    f"input '{path}': a sampled array must have one value per communication "
-                    f"point ({n1} for this run), got {len(arr)}; or give (t, value) rows")
-            vals = arr.astype(float)
-
-            def at(t, k):
-                return float(vals[k])  # held over the macro step
-        else:
-            vals = np.interp(times, arr[:, 0], arr[:, 1])
-
-            def at(t, k):
-                return float(np.interp(t, arr[:, 0], arr[:, 1]))
-    return vals, at
+        return np.array([float(spec(t)) for t in times], dtype=float)
+    if spec.ndim == 0:
+        return np.full(len(times), float(spec))
+    if spec.ndim == 1:
+        if len(spec) != len(times):
+            raise ValueError(
+                f"input '{path}': a sampled array must have one value per communication "
+                f"point ({len(times)} for this run), got {len(spec)}; or give (t, value) rows")
+        return spec.astype(float)
+    return np.interp(times, spec[:, 0], spec[:, 1])
 
 
 # --------------------------------------------------------------------------------------------
@@ -639,14 +653,11 @@ def simulate(system, stop_time, step_size, start_time=0.0, algorithm="gauss-seid
         slot_of((si, sv))
     ext_keys = sorted(system.inputs, key=lambda k: (names.index(k[0]), k[1]))
     ext_slots = np.array([slot_of(k) for k in ext_keys], dtype=np.intp)
-    ext_vals, ext_at = [], []
+    ext_vals = []
     for key in ext_keys:
-        vals, at = _ext_values(f"{key[0]}.{key[1]}", system.inputs[key], times)
+        vals = _ext_values(f"{key[0]}.{key[1]}", system.inputs[key], times)
         v = system.instances[key[0]]["model"].variables[key[1]]
-        if _vtype(v) != "Real":
-            vals = np.round(vals)
-        ext_vals.append(vals)
-        ext_at.append(at)
+        ext_vals.append(vals if _vtype(v) == "Real" else np.round(vals))
     ext = np.column_stack(ext_vals) if ext_vals else np.zeros((n + 1, 0))
 
     slaves = {}
@@ -720,7 +731,7 @@ def simulate(system, stop_time, step_size, start_time=0.0, algorithm="gauss-seid
         out[0] = vals[rec_slots]
         seq = [(slaves[nm], plans[nm][0], plans[nm][1]) for nm in order]
         info = {"order": list(order), "steps": n, "retries": 0, "substeps": 0}
-        _run_steps(seq, vals, out, rec_slots, ext, ext_slots, ext_at, times, h,
+        _run_steps(seq, vals, out, rec_slots, ext, ext_slots, times, h,
                    algorithm == "jacobi", rollback, int(max_retries), progress, info)
         info["wall_time"] = _time.perf_counter() - t_wall
         if stats is not None:
@@ -764,7 +775,7 @@ class _Discard(Exception):
         self.slave, self.t, self.h = slave, t, h
 
 
-def _run_steps(seq, vals, out, rec_slots, ext, ext_slots, ext_at, times, h, jacobi, rollback,
+def _run_steps(seq, vals, out, rec_slots, ext, ext_slots, times, h, jacobi, rollback,
                max_retries, progress, info):
     """The stepping loop (the only place where time advances). seq: [(slave, sets, gets)] in
     order; vals: current value of every slot; out[k] receives vals[rec_slots] at t_k."""
@@ -819,15 +830,14 @@ def _run_steps(seq, vals, out, rec_slots, ext, ext_slots, ext_at, times, h, jaco
             s.call("fmi2SetFMUstate", s.states[level], t=t)
         vals[:] = saved
 
-    def refine(t, hh, level, k):
-        """Redo [t, t + hh) as two halves, each halved again on discard."""
+    def refine(t, hh, level):
+        """Redo [t, t + hh) as two halves, each halved again on discard. The external
+        inputs keep the macro step's values (zero-order hold over the macro step)."""
         if level > max_retries:
             raise _Discard(None, t, hh)
         half = hh / 2
         for j in range(2):
             ts = t + j * half
-            if len(ext_slots):
-                vals[ext_slots] = [f(ts, k) for f in ext_at]
             saved = save(level, ts)
             info["substeps"] += 1
             try:
@@ -835,7 +845,7 @@ def _run_steps(seq, vals, out, rec_slots, ext, ext_slots, ext_at, times, h, jaco
             except _Discard:
                 info["retries"] += 1
                 restore(level, saved, ts)
-                refine(ts, half, level + 1, k)
+                refine(ts, half, level + 1)
 
     try:
         for k in range(n):
@@ -850,7 +860,7 @@ def _run_steps(seq, vals, out, rec_slots, ext, ext_slots, ext_at, times, h, jaco
                     info["retries"] += 1
                     restore(0, saved, t)
                     try:
-                        refine(t, h, 1, k)
+                        refine(t, h, 1)
                     except _Discard as d2:
                         s = d.slave
                         raise FMUError(s.name, "fmi2DoStep", _DISCARD, d2.t, s.log,
