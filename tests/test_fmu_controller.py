@@ -565,3 +565,38 @@ def test_committed_model_description_is_the_generated_one(fmus):
     assert committed == generated, "fmu_src/AspiController/modelDescription.xml is stale: run python build.py"
     assert "Deviations from the paper" in doc and "Worst case" in doc
     assert {"sources/ppc.c", "sources/ppc.h", "sources/model.c", "sources/inverse.c"} <= names
+
+
+def test_fmpy_compile_from_sources_is_bit_identical(fmus, tmp_path, run_child):
+    """sources/ holds everything to rebuild the controller (fmpy's CMake build); the rebuilt
+    binary computes bit-identical outputs."""
+    import shutil
+    if shutil.which("cmake") is None:
+        pytest.skip("cmake not installed")
+    rebuilt = tmp_path / "rebuilt"
+    extract(str(fmus[CTRL]), unzipdir=str(rebuilt))
+    shutil.rmtree(rebuilt / "binaries")
+    proc = subprocess.run([sys.executable, "-c",
+                           "import sys; from fmpy.build import build_platform_binary as b; b(sys.argv[1])",
+                           str(rebuilt)], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert (rebuilt / "binaries" / "linux64" / f"{CTRL}.so").is_file()
+    run_child(r"""
+        import numpy as np
+        def go(path):
+            s = H.Slave(path).init(x=1.8)
+            names = ["v", "ud", "e", "z1", "zetaHat", "aHat", "DHat", "inverseResidual"]
+            vr = [s.vr(n) for n in names]
+            out, t, x = [], 0.0, 1.8
+            for i in range(3000):
+                h = 1e-4 * (1 + i % 7)
+                s.fmu.setReal([s.vr("x"), s.vr("xd"), s.vr("dxd")], [x, 5 * np.sin(t), 5 * np.cos(t)])
+                s.fmu.doStep(t, h)
+                t += h
+                o = s.fmu.getReal(vr)
+                x += 0.1 * (0.8 * o[1] + 0.5 - x)  # some plant-like feedback
+                out.append(o)
+            return np.array(out)
+        a, b = go(FMUS["original"]), go(FMUS["rebuilt"])
+        assert np.array_equal(a, b), np.max(np.abs(a - b))
+    """, {"original": fmus[CTRL], "rebuilt": rebuilt})
