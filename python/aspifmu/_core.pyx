@@ -317,15 +317,19 @@ def filter_first_order(double h, double tau, double x0, u):
     return out
 
 
-def filter_columns(double h, double tau, double x0, U):
+def filter_columns(double h, double tau, double x0, U, out=None):
     """first_order_filter applied to every column of U (n, k), each from y[0] = x0.
-    Returns a new (n, k) array in Fortran order."""
+    Returns a new (n, k) Fortran-order array, or writes into out (an F-contiguous
+    float64 (n, k) array, e.g. the first columns of a larger F-order work matrix)."""
     cdef cnp.ndarray A = np.asfortranarray(U, dtype=np.float64)
     if A.ndim != 2:
         raise ValueError(f"U: expected a 2-D array, got shape {(<object>A).shape}")
     cdef const double[::1, :] src = A
     cdef Py_ssize_t j, n = src.shape[0], m = src.shape[1]
-    out = np.empty((n, m), dtype=np.float64, order="F")
+    if out is None:
+        out = np.empty((n, m), dtype=np.float64, order="F")
+    elif out.shape != (n, m):
+        raise ValueError(f"out: shape {out.shape}, expected {(n, m)}")
     cdef double[::1, :] Y = out
     if n > 0:
         with nogil:

@@ -19,6 +19,7 @@ from dataclasses import asdict, dataclass, field
 from typing import Any, Dict, Optional, Tuple
 
 import numpy as np
+from scipy.linalg import lapack, solve_triangular
 from scipy.optimize import minimize_scalar, nnls
 
 from . import _core
@@ -27,7 +28,8 @@ from .params import AspiParameters
 
 DEFAULT_R1 = 100.0
 DEFAULT_P0_MIN = 1e-6
-_GRID_PER_DECADE = 4
+_GRID_PER_DECADE = 3   # coarse grid of the tau search (points per decade of tau)
+_LOG_TAU_TOL = 1e-8    # Brent's tolerance on log tau (relative precision of tau)
 
 
 @dataclass
@@ -75,20 +77,72 @@ class IdentificationReport:
         return getattr(self, key)
 
 
-def _nnls(A: np.ndarray, b: np.ndarray) -> Tuple[np.ndarray, float]:
-    """min ||A y - b|| over y >= 0, via a QR reduction of [A | b] (so the NNLS runs on a
-    small square system) and unit-norm column scaling (which keeps the constraint y >= 0).
+def _nnls_work(M: np.ndarray, free: Optional[int] = None) -> Tuple[np.ndarray, float]:
+    """min ||A y - b|| over y >= 0 for the F-ordered work matrix M = [A | b] (overwritten).
+
+    A Householder QR of M (LAPACK dgeqrf) reduces the tall problem to a small square one,
+    [R | Q^T b], on which scipy's NNLS runs; the last diagonal entry of R is the part of
+    b no combination of columns can reach. Columns are scaled to unit norm in the small
+    system (norms are those of A, since Q is orthogonal), which keeps y >= 0. The
+    coefficient of column `free` may take either sign (a +-column pair in the NNLS).
     Returns (y, residual norm)."""
-    k = A.shape[1]
-    scale = np.linalg.norm(A, axis=0)
+    k = M.shape[1] - 1
+    qr, _tau, _work, info = lapack.dgeqrf(M, overwrite_a=1)
+    if info != 0:
+        raise RuntimeError(f"identify: LAPACK dgeqrf failed (info = {info})")
+    R = np.triu(qr[:k + 1, :k + 1])
+    Rk, qb, tail = R[:k, :k], R[:k, k], R[k, k]
+    if free is not None:
+        Rk = np.column_stack([Rk, -Rk[:, free]])
+    scale = np.linalg.norm(Rk, axis=0)
     scale[scale == 0.0] = 1.0
-    M = np.empty((A.shape[0], k + 1), order="F")
-    M[:, :k] = A / scale
-    M[:, k] = b
-    R = np.linalg.qr(M, mode="r")
-    y, rnorm = nnls(R[:k, :k], R[:k, k], maxiter=50 * (k + 1))
-    tail = R[k, k] if R.shape[0] > k else 0.0
-    return y / scale, float(np.hypot(rnorm, tail))
+    y, rnorm = nnls(Rk / scale, qb, maxiter=50 * (Rk.shape[1] + 1))
+    y = y / scale
+    if free is not None:
+        y[free] -= y[-1]
+        y = y[:-1]
+    return y, float(np.hypot(rnorm, tail))
+
+
+def _nnls_gram_cost(M: np.ndarray, free: Optional[int] = None) -> float:
+    """Residual norm of the NNLS problem of _nnls_work from the Gram matrix of M = [A | b]
+    (one BLAS call instead of a QR: the tau search evaluates this many times).
+
+    The residual comes out as sqrt(b.b - |Q^T b|^2 + r^2), which loses digits when it is
+    tiny against |b|; that limits the search's resolution of tau to about 1e-8 relative
+    on noise-free data, and the final fit at the chosen tau uses _nnls_work. Falls back
+    to _nnls_work on a copy if the Gram matrix is not numerically positive definite."""
+    k = M.shape[1] - 1
+    W = M.T @ M
+    G, c, bb = W[:k, :k], W[:k, k], W[k, k]
+    scale = np.sqrt(np.diag(G))
+    scale[scale == 0.0] = 1.0
+    try:
+        L = np.linalg.cholesky(G / np.outer(scale, scale))
+    except np.linalg.LinAlgError:
+        return _nnls_work(np.array(M, order="F"), free)[1]
+    qb = solve_triangular(L, c / scale, lower=True, check_finite=False)
+    R = L.T
+    if free is not None:
+        R = np.column_stack([R, -R[:, free]])
+    _y, rnorm = nnls(R, qb, maxiter=50 * (R.shape[1] + 1))
+    return float(np.sqrt(max(bb - qb @ qb, 0.0) + rnorm * rnorm))
+
+
+def _polish(exact, s0: float, step: float = 1e-5):
+    """One parabolic step on the exact (QR) squared residual around s0 = log tau, which
+    the Gram-based search resolves only to ~1e-7: three evaluations give the vertex, a
+    fourth checks it. exact(s) -> (weights, residual norm). Returns (s, weights)."""
+    y0, r0 = exact(s0)
+    _ym, rm = exact(s0 - step)
+    _yp, rp = exact(s0 + step)
+    f0, fm, fp = r0 * r0, rm * rm, rp * rp
+    curvature = fm - 2.0 * f0 + fp
+    if not curvature > 0.0:
+        return s0, y0
+    s1 = s0 + 0.5 * step * float(np.clip((fm - fp) / curvature, -2.0, 2.0))
+    y1, r1 = exact(s1)
+    return (s1, y1) if r1 < r0 else (s0, y0)
 
 
 def _check_inputs(v, x, dt, x0, tau_bounds, n_columns):
@@ -155,33 +209,47 @@ def identify(v, x, r, c, dt: Optional[float] = None, *, x0: Optional[float] = No
     tau = None
     x0_hat = None
     if dt is None:
-        lam, _ = _nnls(C, x - p0_min * C[:, 0])
+        M = np.empty((v.size, n_weights + 1), order="F")
+        M[:, :n_weights] = C
+        M[:, n_weights] = x - p0_min * C[:, 0]
+        lam, _ = _nnls_work(M)
         lam = lam + shift0
     else:
-        def fit(log_tau: float):
+        # work matrix [G_tau[C] | e^{-t/tau} (x0 unknown) | target], refilled for each tau
+        k = n_weights + (1 if x0 is None else 0)
+        M = np.empty((v.size, k + 1), order="F")
+
+        def fill(log_tau: float) -> np.ndarray:
             t = float(np.exp(log_tau))
-            G = _core.filter_columns(dt, t, 0.0, C)
+            _core.filter_columns(dt, t, 0.0, C, out=M[:, :n_weights])
             decay = _core.decay_series(dt, t, v.size)
-            target = x - p0_min * G[:, 0]
+            M[:, k] = x - p0_min * M[:, 0]
             if x0 is None:
-                A = np.empty((v.size, n_weights + 2), order="F")
-                A[:, :n_weights] = G
-                A[:, n_weights] = decay
-                A[:, n_weights + 1] = -decay
-                y, res = _nnls(A, target)
-                return y[:n_weights] + shift0, float(y[n_weights] - y[n_weights + 1]), res
-            y, res = _nnls(G, target - x0 * decay)
-            return y + shift0, x0, res
+                M[:, n_weights] = decay
+            else:
+                M[:, k] -= x0 * decay
+            return M
+
+        free = n_weights if x0 is None else None
+
+        def cost(log_tau: float) -> float:
+            return _nnls_gram_cost(fill(log_tau), free)
 
         lo, hi = np.log(bounds[0]), np.log(bounds[1])
-        grid = np.linspace(lo, hi, max(3, int(np.ceil((hi - lo) / np.log(10) * _GRID_PER_DECADE)) + 1))
-        costs = np.array([fit(g)[2] for g in grid])
+        n_grid = max(3, int(np.ceil((hi - lo) / np.log(10) * _GRID_PER_DECADE)) + 1)
+        grid = np.linspace(lo, hi, n_grid)
+        costs = np.array([cost(g) for g in grid])
         i = int(np.argmin(costs))
         a, b = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
-        best = minimize_scalar(lambda s: fit(s)[2], bounds=(a, b), method="bounded",
-                               options={"xatol": 1e-10, "maxiter": 200})
-        log_tau = float(best.x) if best.fun <= costs[i] else float(grid[i])
-        lam, x0_hat, _ = fit(log_tau)
+        # polish in the best grid cell with Brent's method, on the offset s = log tau - a
+        # (the bounded method's tolerance grows with |s|) and on the squared residual
+        # (smooth at the minimum, where the norm has a kink on noise-free data)
+        best = minimize_scalar(lambda s: cost(a + s) ** 2, bounds=(0.0, b - a), method="bounded",
+                               options={"xatol": _LOG_TAU_TOL, "maxiter": 200})
+        log_tau = a + float(best.x) if np.sqrt(best.fun) <= costs[i] else float(grid[i])
+        log_tau, y = _polish(lambda s: _nnls_work(fill(s), free), log_tau)
+        lam = y[:n_weights] + shift0
+        x0_hat = float(y[n_weights]) if x0 is None else x0
         tau = float(np.exp(log_tau))
 
     p0_at_bound = bool(lam[0] <= p0_min * (1.0 + 1e-9))
