@@ -21,7 +21,7 @@ from fmpy.validation import validate_fmu
 
 import aspifmu
 from aspifmu import _core, fmubuild
-from fmu_harness import Slave, fmi2Error, fnv1a
+from fmu_harness import Slave, fmi2Error, fmi2OK, fnv1a
 
 ACT = "AspiActuator"
 REPO = Path(__file__).resolve().parents[1]
@@ -309,7 +309,7 @@ def test_get_fmu_state_reuses_the_given_state(unzipdir):
     s.fmu.setReal([s.vr("v")], [2.0])
     s.fmu.doStep(0.0, 0.1)
     x_after = s.get("x")
-    s.fmu.fmi2GetFMUstate(s.c, __import__("ctypes").byref(st))  # overwrite in place
+    s.fmu.fmi2GetFMUstate(s.c, ctypes.byref(st))  # overwrite in place
     assert st.value == first
     s.fmu.doStep(0.1, 0.1)
     s.fmu.setFMUstate(st)
@@ -504,6 +504,124 @@ ILLEGAL = {
 @pytest.mark.parametrize("case", sorted(ILLEGAL))
 def test_illegal_call_sequences_return_error_without_crash(fmus, run_child, case):
     run_child(PRELUDE + ILLEGAL[case] + "\n", fmus)
+
+
+def test_random_call_sequences_never_crash(fmus, run_child):
+    """A seeded fuzz of the whole API: random calls and arguments (unknown vrs, non-finite
+    values, wrong times, stale and mutated states) in random order, recovering from the
+    Error state by fmi2Reset or fmi2SetFMUstate most of the time so that every state is
+    visited. Every call returns a defined status, every fmi2Error is explained by a log
+    message, nothing crashes, and many steps succeed."""
+    out = run_child(r"""
+        import ctypes, random
+        from fmpy.fmi2 import fmi2FMUstate
+        rnd = random.Random(12345)
+        s = H.Slave(FMUS["AspiActuator"])
+        fmu, c = s.fmu, s.c
+        reals = [0] * 8 + [10, 11, 100, 101, 116, 201, 216, 301, 401, 500, 502, 600, 601, 602, 603, 9, 117, 99999]
+        ints = [1, 2, 3, 0, 4, 100]
+        values = [0.0, 1.0, -1.0, 2.5, 5.0, -6.0, 0.1, 1e-12, 1e300, float("nan"), float("inf")]
+        live, stale, blobs, count = [], [], [], {}
+        t = [0.0]
+
+        def call(fname, *args):
+            n = len(s.messages)
+            st = s.status(fname, *args)
+            assert st in (H.fmi2OK, H.fmi2Warning, H.fmi2Discard, H.fmi2Error), (fname, st)
+            if st == H.fmi2Error:
+                assert len(s.messages) > n and s.messages[-1][0] == H.fmi2Error, fname
+            count[(fname, st)] = count.get((fname, st), 0) + 1
+            return st
+
+        def sync_time():
+            rt = ctypes.c_double()
+            if call("fmi2GetRealStatus", c, 2, ctypes.byref(rt)) == H.fmi2OK:
+                t[0] = rt.value
+
+        def recover():
+            if live and rnd.random() < 0.5:
+                if call("fmi2SetFMUstate", c, rnd.choice(live)) == H.fmi2OK:
+                    sync_time()
+                return
+            call("fmi2Reset", c)
+            if rnd.random() < 0.8:
+                call("fmi2SetupExperiment", c, 0, 0.0, 0.0, 0, 0.0)
+                call("fmi2EnterInitializationMode", c)
+                if call("fmi2ExitInitializationMode", c) == H.fmi2OK:
+                    t[0] = 0.0
+
+        for i in range(5000):
+            op = rnd.choice([0, 1, 2, 3, 3, 3, 3, 5, 5, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14])
+            st = None
+            if op == 0: st = call("fmi2SetupExperiment", c, 0, 0.0, rnd.choice([0.0, 1.0, float("nan")]), 0, 0.0)
+            elif op == 1: st = call("fmi2EnterInitializationMode", c)
+            elif op == 2:
+                st = call("fmi2ExitInitializationMode", c)
+                if st == H.fmi2OK: sync_time()
+            elif op == 3:
+                h = rnd.choice([1e-3, 1e-3, 1e-2, 1e-5, 0.0, -1e-3, float("nan")])
+                tt = t[0] if rnd.random() < 0.9 else t[0] + rnd.choice([0.5, -0.5, float("nan")])
+                st = call("fmi2DoStep", c, tt, h, 1)
+                if st in (H.fmi2OK, H.fmi2Warning): t[0] = tt + h
+            elif op == 5:
+                k = rnd.randrange(1, 4)
+                vr = (ctypes.c_uint * k)(*[rnd.choice(reals) for _ in range(k)])
+                st = call("fmi2SetReal", c, vr, k, (ctypes.c_double * k)(*[rnd.choice(values) for _ in range(k)]))
+            elif op == 6:
+                st = call("fmi2SetInteger", c, (ctypes.c_uint * 1)(rnd.choice(ints)), 1,
+                          (ctypes.c_int * 1)(rnd.choice([0, 1, 3, 8, 17, -1, 2**31 - 1])))
+            elif op == 7:
+                k = rnd.randrange(1, 4)
+                vr = (ctypes.c_uint * k)(*[rnd.choice(reals) for _ in range(k)])
+                st = call("fmi2GetReal", c, vr, k, (ctypes.c_double * k)())
+            elif op == 8: st = call("fmi2Terminate", c)
+            elif op == 9 and rnd.random() < 0.3: recover()
+            elif op == 10:
+                fs = fmi2FMUstate()
+                st = call("fmi2GetFMUstate", c, ctypes.byref(fs))
+                if st == H.fmi2OK: live.append(fs)
+            elif op == 11 and (live or stale):
+                st = call("fmi2SetFMUstate", c, rnd.choice(live + stale))
+                if st == H.fmi2OK: sync_time()
+            elif op == 12 and live:
+                fs = live.pop(rnd.randrange(len(live)))
+                stale.append(fmi2FMUstate(fs.value))
+                st = call("fmi2FreeFMUstate", c, ctypes.byref(fs))
+            elif op == 13 and (live or stale):
+                fs, n = rnd.choice(live + stale), ctypes.c_size_t()
+                st = call("fmi2SerializedFMUstateSize", c, fs, ctypes.byref(n))
+                if st == H.fmi2OK:
+                    buf = ctypes.create_string_buffer(n.value)
+                    st = call("fmi2SerializeFMUstate", c, fs, buf, n.value)
+                    if st == H.fmi2OK: blobs.append(buf.raw)
+            elif op == 14 and blobs:
+                b = bytearray(rnd.choice(blobs))
+                if rnd.random() < 0.5: b[rnd.randrange(len(b))] ^= 1 << rnd.randrange(8)
+                if rnd.random() < 0.2: b = b[:rnd.randrange(len(b) + 1)]
+                fs = fmi2FMUstate()
+                buf = ctypes.create_string_buffer(bytes(b), size=max(len(b), 1))
+                st = call("fmi2DeSerializeFMUstate", c, buf, len(b), ctypes.byref(fs))
+                if st == H.fmi2OK: live.append(fs)
+            if st == H.fmi2Error and rnd.random() < 0.9:
+                recover()
+        fmu.fmi2FreeInstance(c)
+        print(count.get(("fmi2DoStep", H.fmi2OK), 0), count.get(("fmi2DeSerializeFMUstate", H.fmi2OK), 0),
+              count.get(("fmi2SetFMUstate", H.fmi2OK), 0))
+    """, fmus)
+    steps, deserialized, restored = map(int, out.split())
+    assert steps > 300 and deserialized > 10 and restored > 50, out
+
+
+def test_status_functions(unzipdir):
+    s = Slave(unzipdir).init()
+    s.fmu.doStep(0.0, 0.25)
+    assert s.fmu.getStatus(0) == fmi2OK  # fmi2DoStepStatus: the last (synchronous) step
+    assert s.status("fmi2GetStringStatus", s.c, 1, ctypes.byref(ctypes.c_char_p())) == 2  # Discard
+    assert s.status("fmi2GetIntegerStatus", s.c, 0, ctypes.byref(ctypes.c_int())) == 2
+    assert s.fmu.getRealStatus(2) == 0.25
+    s.fmu.terminate()
+    assert s.fmu.getRealStatus(2) == 0.25
+    s.free()
 
 
 # ------------------------------------------------------------ invalid parameters -----
