@@ -600,3 +600,18 @@ def test_fmpy_compile_from_sources_is_bit_identical(fmus, tmp_path, run_child):
         a, b = go(FMUS["original"]), go(FMUS["rebuilt"])
         assert np.array_equal(a, b), np.max(np.abs(a - b))
     """, {"original": fmus[CTRL], "rebuilt": rebuilt})
+
+
+def test_performance_function_starts_at_the_start_time(unzipped):
+    """rho is a function of t - t0: an experiment starting at t0 = 10 s begins with rho0."""
+    _md, d = unzipped[CTRL]
+    s = Slave(d, logging_on=True, unzipdir=d)
+    try:
+        s.init(start_time=10.0, x=0.5)
+        assert s.get("rho") == 1.0 and s.get("funnelUp") == 10.0
+        s.fmu.doStep(10.0, 0.5)
+        s.fmu.doStep(10.5, 0.5)
+        assert s.get("rho") == pytest.approx((RHO0 - RHOINF) * math.exp(-0.5) + RHOINF, rel=1e-14)
+        assert s.get("inFunnel") is True
+    finally:
+        s.free()
