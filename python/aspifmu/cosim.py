@@ -902,21 +902,19 @@ def _make_bar(total, initial):
 
 
 def write_csv(result, path):
-    """Write a structured result array as CSV (header row of quoted names, full precision)."""
+    """Write a structured result array as CSV: a header row of quoted names, then one row
+    per sample; floats in their shortest round-trip form, booleans as 0/1."""
     names = result.dtype.names
     cols = []
     for nm in names:
         col = result[nm]
-        if col.dtype == np.bool_:
-            cols.append(col.astype(int).astype(str))
-        elif np.issubdtype(col.dtype, np.integer):
-            cols.append(col.astype(str))
+        if col.dtype == np.bool_ or np.issubdtype(col.dtype, np.integer):
+            cols.append(col.astype(np.int64).tolist())
         else:
-            cols.append(np.char.mod("%.17g", col))
+            cols.append(col.astype(np.float64).tolist())
     with open(path, "w", newline="") as f:
         f.write(",".join(f'"{nm}"' for nm in names) + "\n")
-        for row in zip(*cols):
-            f.write(",".join(row) + "\n")
+        f.writelines(",".join(map(str, row)) + "\n" for row in zip(*cols))
     return path
 
 

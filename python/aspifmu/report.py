@@ -42,7 +42,7 @@ def _save(fig, out_dir, name):
 
 def fig_identification(res, out_dir):
     plt = _plt()
-    d = res.data["identification"]
+    d = res.data["data"]
     fig, ax = plt.subplots(3, 1, figsize=(8, 7.5), sharex=True)
     ax[0].plot(d["time"], d["v"], lw=0.8, label=r"$v = 6\,e^{-0.25t}\sin 2\pi t$")
     ax[0].set_ylabel("current v (A)")
@@ -210,7 +210,7 @@ def write_csvs(results, out_dir):
     names = []
     for res in results:
         for label, arr in res.data.items():
-            name = f"{res.name}_{label}.csv".replace("=", "").replace(" ", "_")
+            name = f"{res.name}_{label}.csv".replace("=", "_").replace(" ", "_")
             write_csv(arr, Path(out_dir) / name)
             names.append(name)
     return names

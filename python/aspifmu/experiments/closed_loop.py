@@ -2,8 +2,9 @@
 
 AspiController (mode 1) and AspiActuator in a loop: ``plant.x -> controller.x``,
 ``controller.v -> plant.v``; xd = 5 sin t, dxd = 5 cos t, x(0) = 1.8 um, tau = 0.1 s, 45 s,
-step 1e-3 s, Gauss-Seidel with the controller first (the plant's x has no direct
-feedthrough, see aspifmu.cosim), the paper's gains and funnel (the FMU's defaults).
+step 1e-3 s, Gauss-Seidel with the controller first (the order rule of aspifmu.cosim: the
+instance fed with the reference goes first when cutting either connection costs the same),
+the paper's gains and funnel (the FMU's defaults).
 
 Variants: "exact model" (the controller's model is the actuator's, ideal sensor) and
 "identified model + sensor" (the identification experiment's model in the controller, the

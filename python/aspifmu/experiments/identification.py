@@ -88,7 +88,7 @@ def run(fmus, quick=False, stop_time=10.0, step=1e-3, tau=0.1, noise=0.01,
              "parameter_table": list(zip(names, paper_vals.tolist(), fitted.tolist())),
              "sensor": {"resolution": resolution, "noiseStd": noise, "seed": seed}}
     return ExperimentResult(NAME, "Identification from sensed co-simulation data", rows,
-                            {"identification": data}, extra)
+                            {"data": data}, extra)
 
 
 def _weights(p):

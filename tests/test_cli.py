@@ -1,0 +1,88 @@
+"""The command line: `aspifmu reproduce` (the main job, run as a user runs it), `identify`
+on a CSV and `simulate`."""
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from aspifmu import AspiParameters
+from aspifmu.cli import main
+from aspifmu.cosim import read_csv, write_csv
+from aspifmu.experiments import identification
+
+
+@pytest.fixture(scope="module")
+def fmu_dir(fmus):
+    d = {Path(p).parent for p in fmus.values()}
+    assert len(d) == 1
+    return str(d.pop())
+
+
+def test_reproduce_writes_the_report(fmu_dir, tmp_path):
+    out = tmp_path / "results"
+    proc = subprocess.run([sys.executable, "-m", "aspifmu", "reproduce", "--out", str(out),
+                           "--fmu-dir", fmu_dir], capture_output=True, text=True, timeout=600,
+                          env=dict(os.environ, MPLBACKEND="Agg"))
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "Every claim holds" in proc.stdout
+    report = (out / "report.md").read_text()
+    assert "| experiment | paper | quantity | paper's value | this run |" in report
+    assert "every claim holds" in report
+    for claim in ("model error", "peak hysteresis gap, B0 = 8 A", "exact model, B1 = 10 um",
+                  "error stays in the funnel", "max \\|e\\| over 40-45 s"):
+        assert claim in report, claim
+    rows = [line for line in report.splitlines() if line.startswith("| ") and "---" not in line]
+    assert len(rows) >= 1 + 4 and not any(line.rstrip().endswith("| NO |") for line in rows)
+    pngs = sorted(out.glob("*.png"))
+    assert len(pngs) >= 8
+    for png in pngs:
+        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", png
+        assert f"({png.name})" in report, png.name
+    track = read_csv(out / "closed_loop_exact_tracking.csv")
+    assert abs(track["time"][-1] - 44.999) < 1e-9 and np.all(track["inFunnel"] == 1)
+
+
+def test_identify_command_on_a_csv(fmus, tmp_path, capsys):
+    v = identification.excitation(1e-3 * np.arange(10001))
+    meas = identification.measure(fmus, v, 1e-3)
+    data = np.empty(len(v), dtype=[("time", float), ("v", float), ("x", float)])
+    data["time"], data["v"], data["x"] = meas["time"], v, meas["plant.x"]
+    csv = write_csv(data, tmp_path / "data.csv")
+    out = tmp_path / "params.json"
+    assert main(["identify", str(csv), "--out", str(out), "--report",
+                 str(tmp_path / "rep.json")]) == 0
+    text = capsys.readouterr().out
+    assert "tau = 0.1" in text
+    err = float(text.split("model error (eq. 87) ")[1].split(" %")[0])
+    assert err < 2.5
+    params = AspiParameters.load(out)
+    assert params.n_play == 8 and params.n_shift == 3
+    # a file without the needed columns: exit status 2 and a message naming the column
+    bad = tmp_path / "bad.csv"
+    bad.write_text('"time","current","x"\n0,0,0\n0.1,1,1\n')
+    assert main(["identify", str(bad)]) == 2
+    assert "no column 'v'" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("mode", [0, 1])
+def test_simulate_command(fmu_dir, tmp_path, capsys, mode):
+    out = tmp_path / f"sim{mode}.csv"
+    assert main(["simulate", "--mode", str(mode), "--stop-time", "3", "--step", "1e-3",
+                 "--fmu-dir", fmu_dir, "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    r = read_csv(out)
+    assert len(r) == 3001 and "plant.x" in r.dtype.names and "controller.v" in r.dtype.names
+    if mode == 0:  # the compensator alone with the exact model: u = ud
+        assert np.max(np.abs(r["plant.u"] - r["controller.ud"])) < 1e-9
+    else:
+        assert "in funnel: yes" in text
+
+
+def test_usage_errors_exit_2(fmu_dir, tmp_path, capsys):
+    assert main([]) == 2
+    assert main(["simulate", "--step", "0.3", "--stop-time", "1", "--fmu-dir", fmu_dir,
+                 "--out", str(tmp_path / "x.csv")]) == 2
+    assert "not a multiple of step_size" in capsys.readouterr().err

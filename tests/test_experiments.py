@@ -1,0 +1,80 @@
+"""The experiments of MODEL.md section 9 as co-simulations of the FMUs: the physics each
+one must show (the same claims the report holds them to)."""
+import numpy as np
+import pytest
+
+from aspifmu import AspiParameters, paper_parameters
+from aspifmu.cosim import open_instances
+from aspifmu.experiments import closed_loop, compensation, identification, loops
+
+
+@pytest.fixture(scope="module")
+def ident(fmus):
+    return identification.run(fmus)
+
+
+def test_identification_from_sensed_cosimulation_data(ident):
+    rep = ident.extra["report"]
+    assert rep.model_error_percent < 2.5            # the paper's bound (eq. 87)
+    assert abs(rep.tau / 0.1 - 1) < 0.01            # the actuator's tau is recovered
+    d = ident.data["data"]
+    # the measurement really went through the sensor: quantised plus noise, not the model
+    assert 0.005 < np.std(d["x"] - d["x_model"]) < 0.02
+    # the identified model, replayed in the actuator FMU, explains the data as well
+    assert np.max(np.abs(d["e_replay"])) < 2.5
+    params = ident.extra["identified"]
+    assert isinstance(params, AspiParameters)
+    truth = paper_parameters()
+    assert np.allclose(params.p, truth.p, rtol=0.25, atol=0.01)
+    slope = lambda p: p.p0 + np.dot(p.q, p.c)     # noqa: E731
+    assert abs(slope(params) - slope(truth)) < 0.02
+    assert all(r.holds is not False for r in ident.rows)
+    assert open_instances() == 0
+
+
+def test_loops_are_left_asymmetric_with_the_papers_gaps(fmus):
+    res = loops.run(fmus)
+    for b0, paper in loops.PAPER_GAP.items():
+        peak, where = res.extra["peaks"][b0]
+        assert where < 0, (b0, where)
+        assert abs(peak - paper) <= 0.1 * paper, (b0, peak)
+    # bigger excitation, bigger loop
+    peaks = [res.extra["peaks"][b][0] for b in loops.AMPLITUDES]
+    assert peaks == sorted(peaks)
+    assert res.holds
+
+
+def test_open_loop_compensation_exact_and_identified(fmus, ident):
+    res = compensation.run(fmus, identified=ident.extra["identified"])
+    for b1 in compensation.AMPLITUDES:
+        assert res.extra["residuals"][("exact", b1)] <= 1e-9, b1
+        ident_res = res.extra["residuals"][("identified", b1)]
+        assert 1e-6 < ident_res < 0.03 * b1, (b1, ident_res)   # a small residual loop
+    for key, d in res.data.items():
+        assert np.max(np.abs(d["controller.inverseResidual"])) < 1e-9, key  # all reachable
+        assert np.max(np.abs(d["controller.v"])) <= 6.0
+    assert res.holds
+
+
+def test_closed_loop_keeps_the_funnel_and_the_papers_error(fmus, ident):
+    res = closed_loop.run(fmus, identified=ident.extra["identified"])
+    for key in ("exact", "identified"):
+        tr = res.data[f"{key}_tracking"]
+        assert np.all(tr["inFunnel"]), key
+        assert np.all((tr["funnelLow"] < tr["e"]) & (tr["e"] < tr["funnelUp"])), key
+        late = tr["time"] >= 40.0
+        assert np.max(np.abs(tr["e"][late])) <= 0.45, key
+        assert np.max(np.abs(tr["v"])) <= 6.0, key
+        # the controller saw exactly the plant's x(t_k) and the reference at t_k
+        assert res.extra[f"{key}_timing_mismatch"] < 1e-12, key
+        assert abs(tr["time"][-1] - (45.0 - 1e-3)) < 1e-9
+    assert res.holds
+
+
+def test_closed_loop_under_model_mismatch_and_jacobi(fmus):
+    # the actuator's weights 15 % off the controller's model; and the Jacobi master, which
+    # delays the command by one step, still keeps the funnel
+    for kw in (dict(weight_scale=1.15), dict(weight_scale=0.85), dict(algorithm="jacobi")):
+        _, tr = closed_loop.closed_loop(fmus, stop_time=10.0, **kw)
+        assert np.all(tr["inFunnel"]), kw
+        assert np.max(np.abs(tr["e"][tr["time"] >= 8.0])) <= 0.45, kw
