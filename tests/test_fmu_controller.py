@@ -311,6 +311,18 @@ def test_mode1_closed_loop_stays_in_the_funnel(unzipped, case):
     assert np.all(np.isfinite(r["aHat"]))
 
 
+@pytest.mark.parametrize("tau", [0.3, 0.03, 0.01])
+def test_mode1_projection_keeps_the_paper_gains_in_the_funnel_for_other_tau(unzipped, tau):
+    """MODEL.md section 7: without bounds the paper's gains leave the funnel for tau of
+    10-30 ms (zetaHat turns negative at 1 ms). With the projection they stay inside (larger
+    steady error for fast actuators)."""
+    r = paper_closed_loop(unzipped, 1e-3, {"tau": tau})
+    e = r["x"] - r["xd"]
+    assert np.all(r["funnelLow"] < e) and np.all(e < r["funnelUp"]) and r["inFunnel"] is True
+    assert np.max(np.abs(e[r["t"] >= 40.0])) <= PAPER_ERROR
+    assert np.max(np.abs(r["v"])) <= V_LIMIT and np.all(r["zetaHat"] > 0)
+
+
 def test_mode1_without_projection_bounds_dhat_keeps_growing(unzipped):
     """Why DMax exists: with a large bound, DHat grows throughout the run (the paper's laws
     with sat(z1) let it grow without bound); with the default it stops at DMax."""
