@@ -747,7 +747,7 @@ fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byt
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[], size_t size,
                                    fmi2FMUstate *FMUstate)
 {
-    static const char *fn = "fmi2DeSerializeFMUstate";
+    const char *const fn = "fmi2DeSerializeFMUstate";
     const ModelInterface *m;
     const unsigned char *b = (const unsigned char *)serializedState, *g;
     size_t payload;
@@ -824,7 +824,7 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReferenc
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,
                       fmi2Boolean noSetFMUStatePriorToCurrentPoint)
 {
-    static const char *fn = "fmi2DoStep";
+    const char *const fn = "fmi2DoStep";
     const ModelInterface *m;
     double t = currentCommunicationPoint, h = communicationStepSize, tol;
     size_t i;
