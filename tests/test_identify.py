@@ -95,6 +95,17 @@ def test_unknown_initial_state_is_identified(excitation):
     assert np.max(np.abs(weights(est) - weights(prm))) <= 1e-6
 
 
+def test_threshold_beyond_the_data_gets_zero_weight(excitation):
+    prm = paper_parameters()
+    _t, v = excitation
+    x = _core.filter_first_order(DT, TAU, 0.0, hysteresis(prm, v))
+    r = np.append(prm.r, 10.0)  # the play at 10 A never leaves 0 for |v| <= 6
+    est, report = identify(v, x, r, prm.c, dt=DT)
+    assert est.p[-1] == 0.0
+    assert np.max(np.abs(est.p[:-1] - prm.p)) <= 1e-4
+    assert report.tau == pytest.approx(TAU, rel=1e-3)
+
+
 def test_tau_outside_bounds_is_flagged(excitation, lagged):
     prm = paper_parameters()
     _t, v = excitation

@@ -116,9 +116,12 @@ def _nnls_gram_cost(M: np.ndarray, free: Optional[int] = None) -> float:
     W = M.T @ M
     G, c, bb = W[:k, :k], W[:k, k], W[k, k]
     scale = np.sqrt(np.diag(G))
-    scale[scale == 0.0] = 1.0
+    zero = scale == 0.0           # a column that never moves (e.g. a threshold out of range)
+    scale[zero] = 1.0
+    Gs = G / np.outer(scale, scale)
+    Gs[zero, zero] = 1.0          # its weight then solves to 0 and leaves the residual alone
     try:
-        L = np.linalg.cholesky(G / np.outer(scale, scale))
+        L = np.linalg.cholesky(Gs)
     except np.linalg.LinAlgError:
         return _nnls_work(np.array(M, order="F"), free)[1]
     qb = solve_triangular(L, c / scale, lower=True, check_finite=False)
