@@ -216,7 +216,7 @@ def write_csvs(results, out_dir):
     return names
 
 
-def write_report(results, out_dir, runtime=None, fmus=None, quick=False):
+def write_report(results, out_dir, runtime=None, fmus=None):
     """Write CSVs, PNGs and report.md into out_dir; returns the path of report.md."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -234,8 +234,6 @@ def write_report(results, out_dir, runtime=None, fmus=None, quick=False):
               "AspiController (`aspifmu.cosim`, Gauss-Seidel, controller first). "
               "Claims marked `-` are shown for comparison only.")
     md.append("")
-    if quick:
-        md += ["**Quick run** (`--quick`): shortened runs, the numbers are indicative.", ""]
     md += [table(results), ""]
     md.append(f"**Overall: {'every claim holds' if ok else 'SOME CLAIMS DO NOT HOLD'}.**")
     if runtime is not None:

@@ -100,9 +100,9 @@ def assess(track, label, steady_from=40.0):
     ]
 
 
-def run(fmus, quick=False, identified=None, stop_time=45.0, step=1e-3, progress=None):
+def run(fmus, identified=None, stop_time=45.0, step=1e-3, progress=None):
     """``identified``: AspiParameters for the second variant (skipped when None). The full
-    45 s are needed for the steady-error claim; ``quick`` changes nothing."""
+    45 s are needed for the steady-error claim over 40-45 s."""
     rows, data, extra = [], {}, {}
     variants = [("exact model", dict(model=None))]
     if identified is not None:

@@ -44,9 +44,8 @@ def compensate(fmus, amplitude, model=None, step=1e-3, periods=2.0, frequency=1.
                                  "plant.u", "plant.x"])
 
 
-def run(fmus, quick=False, identified=None, amplitudes=AMPLITUDES, step=1e-3, progress=None):
-    """``identified``: AspiParameters for the second variant (skipped when None).
-    ``quick`` changes nothing (2000 steps per run)."""
+def run(fmus, identified=None, amplitudes=AMPLITUDES, step=1e-3, progress=None):
+    """``identified``: AspiParameters for the second variant (skipped when None)."""
     rows, data, residuals = [], {}, {}
     variants = [("exact", None)] + ([("identified", identified)] if identified is not None
                                     else [])

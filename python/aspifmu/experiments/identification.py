@@ -44,10 +44,9 @@ def measure(fmus, v, step, tau=0.1, resolution=SENSOR_RESOLUTION, noise=0.01, se
                         progress=progress)
 
 
-def run(fmus, quick=False, stop_time=10.0, step=1e-3, tau=0.1, noise=0.01,
+def run(fmus, stop_time=10.0, step=1e-3, tau=0.1, noise=0.01,
         resolution=SENSOR_RESOLUTION, seed=1, progress=None):
-    """Identify the actuator from co-simulated, sensed data. ``quick`` changes nothing here
-    (10 000 samples take well under a second)."""
+    """Identify the actuator from co-simulated, sensed data (10 000 samples)."""
     n = int(round(stop_time / step))
     t = step * np.arange(n + 1)
     v = excitation(t)

@@ -44,8 +44,8 @@ def gap(result, amplitude, frequency=1.0, n_grid=801):
     return grid, u_desc - u_asc
 
 
-def run(fmus, quick=False, amplitudes=AMPLITUDES, step=1e-3, progress=None):
-    """``quick`` changes nothing (2250 steps per amplitude)."""
+def run(fmus, amplitudes=AMPLITUDES, step=1e-3, progress=None):
+    """Loops and gaps for each amplitude B0 (A)."""
     rows, data, peaks = [], {}, {}
     for b0 in amplitudes:
         res = loop(fmus, b0, step=step, progress=progress)
