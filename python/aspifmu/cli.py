@@ -37,8 +37,11 @@ import numpy as np
 
 
 def _fmus(fmu_dir, rebuild=False):
+    """Build (only when missing or stale) and return {model id: path}; leaves fmu_src/ as
+    it is (``python build.py`` is the developer's command that also refreshes the
+    committed modelDescription.xml)."""
     from .fmubuild import build_fmus
-    return {k: str(v) for k, v in build_fmus(fmu_dir, force=rebuild).items()}
+    return {k: str(v) for k, v in build_fmus(fmu_dir, force=rebuild, update_sources=False).items()}
 
 
 def cmd_reproduce(args):
