@@ -279,3 +279,18 @@ def test_progress_bar_runs(fmus, capsys):
     with chain(fmus) as s:
         r = simulate(s, 0.2, 1e-3, progress=True)
     assert len(r) == 201
+
+
+def test_order_rule_cuts_the_cheapest_connections():
+    key = {n: (1, i) for i, n in enumerate("abcd")}
+    # a -> b is a continuous plant output (cheap to read late), b -> a a held command
+    assert cosim._order(list("ab"), key, {("a", "b"): 1, ("b", "a"): 10}) == ["b", "a"]
+    assert cosim._order(list("ab"), key, {("a", "b"): 10, ("b", "a"): 1}) == ["a", "b"]
+    # equal costs: the externally fed instance first, else the order of add()
+    assert cosim._order(list("ab"), key, {("a", "b"): 1, ("b", "a"): 1}) == ["a", "b"]
+    fed = dict(key, b=(0, 1))
+    assert cosim._order(list("ab"), fed, {("a", "b"): 1, ("b", "a"): 1}) == ["b", "a"]
+    # a chain into and out of a loop keeps the chain's direction; inside the loop the
+    # direct-feedthrough connection c -> b is kept and the cheap b -> c is cut
+    cost = {("d", "b"): 1, ("b", "c"): 1, ("c", "b"): 100, ("c", "a"): 1}
+    assert cosim._order(list("abcd"), key, cost) == ["d", "c", "b", "a"]
