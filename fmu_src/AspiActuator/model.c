@@ -20,6 +20,7 @@
 #include <stdio.h>
 
 #include "aspi_params.h"
+#include "aspi_variables.h"
 #include "dynamics.h"
 #include "hysteresis.h"
 #include "model.h"
@@ -46,16 +47,6 @@ typedef struct {
     {name, MV_REAL, vr, MV_PARAMETER, MV_FIXED, start, unit, desc, OFF(field)}
 #define IPAR(name, field, vr, start, desc) \
     {name, MV_INTEGER, vr, MV_PARAMETER, MV_FIXED, start, "", desc, OFF(field)}
-/* play i: weight p[i] and threshold r[i]; value references as in AspiController */
-#define PLAY(i, pv, rv) \
-    PAR("p[" #i "]", prm.p[i - 1], 100 + i, pv, "um/A", "weight of play operator " #i " (>= 0)"), \
-    PAR("r[" #i "]", prm.r[i - 1], 200 + i, rv, "A", \
-        "threshold of play operator " #i " (>= 0, non-decreasing in i)")
-/* shift j: weight q[j] and slope c[j] */
-#define SHIFT(j, qv, cv) \
-    PAR("q[" #j "]", prm.q[j - 1], 300 + j, qv, "um/A", "weight of shift operator " #j " (>= 0)"), \
-    PAR("c[" #j "]", prm.c[j - 1], 400 + j, cv, "", "slope of shift operator " #j " (> 0; c > 1: left shift)")
-
 /* Defaults: the identified actuator of the paper (MODEL.md section 2), tau = 0.1 s.
  * tests/test_fmu_actuator.py checks them against aspi_params_paper(). */
 static const ModelVariable variables[] = {
@@ -65,20 +56,7 @@ static const ModelVariable variables[] = {
     {"u", MV_REAL, 11, MV_OUTPUT, MV_CONTINUOUS, 0.0, "um",
      "hysteresis output Pi[v] held over the last step", OFF(u)},
 
-    PAR("p0", prm.p0, 100, 0.0284, "um/A", "linear weight (play with r = 0), > 0"),
-    PLAY(1, 0.8593, 0.1000), PLAY(2, 0.1166, 1.2726), PLAY(3, 0.1348, 1.5657),
-    PLAY(4, 0.2873, 1.8589), PLAY(5, 0.1529, 2.1520), PLAY(6, 0.1704, 2.7383),
-    PLAY(7, 0.0348, 3.0314), PLAY(8, 0.3617, 3.6177), PLAY(9, 0.0, 0.0),
-    PLAY(10, 0.0, 0.0), PLAY(11, 0.0, 0.0), PLAY(12, 0.0, 0.0), PLAY(13, 0.0, 0.0),
-    PLAY(14, 0.0, 0.0), PLAY(15, 0.0, 0.0), PLAY(16, 0.0, 0.0),
-    IPAR("nPlay", prm.nPlay, 1, 8.0, "number of play operators in use (0..16)"),
-    SHIFT(1, 0.0567, 1.1), SHIFT(2, 0.0391, 1.2), SHIFT(3, 0.2777, 1.8),
-    SHIFT(4, 0.0, 1.0), SHIFT(5, 0.0, 1.0), SHIFT(6, 0.0, 1.0), SHIFT(7, 0.0, 1.0),
-    SHIFT(8, 0.0, 1.0),
-    IPAR("nShift", prm.nShift, 2, 3.0, "number of shift operators in use (0..8)"),
-    PAR("g1", prm.g1, 500, 0.0497, "um/A2", "g(v) = -g1 v^2 + g2, g1 >= 0"),
-    PAR("g2", prm.g2, 501, 0.6205, "um", "g(v) = -g1 v^2 + g2, g2 >= 0"),
-    PAR("R1", prm.R1, 502, 100.0, "um", "saturation bound of the shift part H, > 0"),
+    ASPI_MODEL_VARIABLES(ActuatorData, prm, ""),
 
     PAR("tau", tau, 600, 0.1, "s", "time constant of the dynamics tau dx/dt = -x + u, > 0"),
     PAR("x0", x0, 601, 0.0, "um", "initial displacement x(t0)"),

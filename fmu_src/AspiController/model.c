@@ -16,6 +16,7 @@
 #include <stdio.h>
 
 #include "aspi_params.h"
+#include "aspi_variables.h"
 #include "hysteresis.h"
 #include "inverse.h"
 #include "model.h"
@@ -46,19 +47,6 @@ typedef struct {
     {name, MV_REAL, vr, MV_INPUT, MV_CONTINUOUS, 0.0, unit, desc, OFF(field)}
 #define OUT(name, field, vr, unit, desc) \
     {name, MV_REAL, vr, MV_OUTPUT, MV_CONTINUOUS, 0.0, unit, desc, OFF(field)}
-/* play i of the estimated model: weight p[i] and threshold r[i] */
-#define PLAY(i, pv, rv) \
-    PAR("p[" #i "]", est.p[i - 1], 100 + i, pv, "um/A", \
-        "estimated model: weight of play operator " #i), \
-    PAR("r[" #i "]", est.r[i - 1], 200 + i, rv, "A", \
-        "estimated model: threshold of play operator " #i " (non-decreasing in i)")
-/* shift j of the estimated model: weight q[j] and slope c[j] */
-#define SHIFT(j, qv, cv) \
-    PAR("q[" #j "]", est.q[j - 1], 300 + j, qv, "um/A", \
-        "estimated model: weight of shift operator " #j), \
-    PAR("c[" #j "]", est.c[j - 1], 400 + j, cv, "", \
-        "estimated model: slope of shift operator " #j " (c > 1: left shift)")
-
 static const ModelVariable variables[] = {
     IN("x", x, 0, "um", "measured displacement"),
     IN("xd", xd, 1, "um", "reference displacement x_d"),
@@ -86,22 +74,7 @@ static const ModelVariable variables[] = {
      OFF(mode)},
 
     /* the estimated model Pi^, default: the identified actuator (MODEL.md section 2) */
-    PAR("p0", est.p0, 100, 0.0284, "um/A", "estimated model: linear weight (play r = 0)"),
-    PLAY(1, 0.8593, 0.1000), PLAY(2, 0.1166, 1.2726), PLAY(3, 0.1348, 1.5657),
-    PLAY(4, 0.2873, 1.8589), PLAY(5, 0.1529, 2.1520), PLAY(6, 0.1704, 2.7383),
-    PLAY(7, 0.0348, 3.0314), PLAY(8, 0.3617, 3.6177), PLAY(9, 0.0, 0.0),
-    PLAY(10, 0.0, 0.0), PLAY(11, 0.0, 0.0), PLAY(12, 0.0, 0.0), PLAY(13, 0.0, 0.0),
-    PLAY(14, 0.0, 0.0), PLAY(15, 0.0, 0.0), PLAY(16, 0.0, 0.0),
-    {"nPlay", MV_INTEGER, 1, MV_PARAMETER, MV_FIXED, 8.0, "",
-     "estimated model: number of play operators in use (0..16)", OFF(est.nPlay)},
-    SHIFT(1, 0.0567, 1.1), SHIFT(2, 0.0391, 1.2), SHIFT(3, 0.2777, 1.8),
-    SHIFT(4, 0.0, 1.0), SHIFT(5, 0.0, 1.0), SHIFT(6, 0.0, 1.0), SHIFT(7, 0.0, 1.0),
-    SHIFT(8, 0.0, 1.0),
-    {"nShift", MV_INTEGER, 2, MV_PARAMETER, MV_FIXED, 3.0, "",
-     "estimated model: number of shift operators in use (0..8)", OFF(est.nShift)},
-    PAR("g1", est.g1, 500, 0.0497, "um/A2", "estimated model: g(v) = -g1 v^2 + g2"),
-    PAR("g2", est.g2, 501, 0.6205, "um", "estimated model: g(v) = -g1 v^2 + g2"),
-    PAR("R1", est.R1, 502, 100.0, "um", "estimated model: saturation bound of the shift part"),
+    ASPI_MODEL_VARIABLES(ControllerData, est, "estimated model: "),
 
     /* the controller (MODEL.md section 8; the paper's experiment values) */
     PAR("vMin", ppc.vMin, 600, -6.0, "A", "lower current limit of the inverse"),
