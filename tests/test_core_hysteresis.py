@@ -171,7 +171,8 @@ def test_fig9_gap_peaks_at_negative_current(B0, paper_peak):
     v, gap = loop_gap(paper_parameters(), B0)
     i = int(np.argmax(gap))
     assert v[i] < 0.0, f"gap peaks at v = {v[i]:.3f} A"
-    assert gap[i] == pytest.approx(paper_peak, rel=0.10), f"B0 = {B0}: peak {gap[i]:.4f} um"
+    # the paper prints two digits (1.9, 4.7, 6.6); the model gives 1.923, 4.651, 6.558
+    assert gap[i] == pytest.approx(paper_peak, rel=0.05), f"B0 = {B0}: peak {gap[i]:.4f} um"
     # asymmetric: the gap at -v_peak is smaller than at v_peak
     j = int(np.argmin(np.abs(v + v[i])))
     assert gap[j] < gap[i]
