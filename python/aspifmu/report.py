@@ -99,10 +99,11 @@ def fig_compensation(res, out_dir):
     labels = sorted({k.split("_")[0] for k in res.data}, key=["exact", "identified"].index)
     fig, ax = plt.subplots(1, len(labels), figsize=(5.5 * len(labels), 5), squeeze=False)
     for j, label in enumerate(labels):
-        for key, d in res.data.items():
-            if key.startswith(label + "_"):
-                b1 = key.split("=")[1]
-                ax[0, j].plot(d["controller.ud"], d["plant.u"], lw=0.8, label=f"B1 = {b1} µm")
+        runs = [(k, d) for k, d in res.data.items() if k.startswith(label + "_")]
+        for n, (key, d) in enumerate(reversed(runs)):  # largest first, so all stay visible
+            b1 = key.split("=")[1]
+            ax[0, j].plot(d["controller.ud"], d["plant.u"], lw=3.0 - 1.0 * n,
+                          label=f"B1 = {b1} µm")
         ax[0, j].set_xlabel("desired output u_d (µm)")
         ax[0, j].set_ylabel("actuator output u (µm)")
         ax[0, j].set_title(f"{label} model in the inverse")
