@@ -86,3 +86,18 @@ def test_usage_errors_exit_2(fmu_dir, tmp_path, capsys):
     assert main(["simulate", "--step", "0.3", "--stop-time", "1", "--fmu-dir", fmu_dir,
                  "--out", str(tmp_path / "x.csv")]) == 2
     assert "not a multiple of step_size" in capsys.readouterr().err
+
+
+def test_reproduce_exit_status_1_when_a_claim_fails(fmu_dir, tmp_path, monkeypatch, capsys):
+    from aspifmu import experiments
+    from aspifmu.experiments import ExperimentResult, Row
+
+    data = np.zeros(3, dtype=[("time", float), ("y", float)])
+    fake = [ExperimentResult("fake", "A claim that fails", [
+        Row("fake", "y", "0", "1", False), Row("fake", "z", "0", "0", True)], {"run": data})]
+    monkeypatch.setattr(experiments, "run_all", lambda fmus, progress=None: fake)
+    assert main(["reproduce", "--out", str(tmp_path), "--fmu-dir", fmu_dir]) == 1
+    assert "SOME CLAIMS DO NOT HOLD" in capsys.readouterr().out
+    report = (tmp_path / "report.md").read_text()
+    assert "| fake |  | y | 0 | 1 |  | NO |" in report
+    assert read_csv(tmp_path / "fake_run.csv").shape == (3,)

@@ -267,7 +267,10 @@ def write_report(results, out_dir, runtime=None, fmus=None):
 
 def _module_doc(name):
     import importlib
-    mod = importlib.import_module(f"aspifmu.experiments.{name}")
+    try:
+        mod = importlib.import_module(f"aspifmu.experiments.{name}")
+    except ImportError:
+        return ""
     doc = (mod.__doc__ or "").strip().split("\n\n")
     return "\n\n".join(" ".join(p.split()) for p in doc[1:]) if len(doc) > 1 else ""
 
