@@ -181,6 +181,7 @@ def test_rollback_on_discard_equals_an_undisturbed_run(fmus):
     with chain(fmus, discard_once_at(0.05)) as s:
         r = simulate(s, 0.2, 1e-3, rollback=True, stats=st)
     assert st["retries"] == 1 and st["substeps"] == 2
+    assert set(st["log"]) == {"A", "B"}
     for name in ref.dtype.names:
         assert np.max(np.abs(r[name] - ref[name])) < 1e-12, name
     # without the rollback the same FMU behaviour is an error naming the way out
@@ -294,3 +295,14 @@ def test_order_rule_cuts_the_cheapest_connections():
     # direct-feedthrough connection c -> b is kept and the cheap b -> c is cut
     cost = {("d", "b"): 1, ("b", "c"): 1, ("c", "b"): 100, ("c", "a"): 1}
     assert cosim._order(list("abcd"), key, cost) == ["d", "c", "b", "a"]
+
+
+def test_fmu_warnings_reach_the_user(fmus):
+    with closed_loop_system(fmus) as s:
+        s.set_start("plant.x0", 30.0)   # far outside the funnel: the controller warns once
+        s.set_start("controller.x", 30.0)
+        st = {}
+        with pytest.warns(RuntimeWarning, match="instance 'controller'.*funnel"):
+            r = simulate(s, 0.1, 1e-3, stats=st)
+    assert not r["controller.inFunnel"][-1]
+    assert sum("[Warning]" in m for m in st["log"]["controller"]) == 1

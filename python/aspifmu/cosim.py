@@ -100,6 +100,7 @@ import shutil
 import sys
 import tempfile
 import time as _time
+import warnings as _warnings
 import weakref
 from ctypes import byref, c_double, c_int, c_uint, POINTER
 
@@ -480,8 +481,12 @@ class _Slave:
         cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
         self._callbacks = (cb, logger)
+        # by default log warnings and errors only: the categories the FMU declares whose
+        # name says so (debug_logging=True: every category)
+        cats = [c.name for c in model.md.logCategories
+                if "warn" in c.name.lower() or "error" in c.name.lower()]
         try:
-            self.fmu.instantiate(callbacks=cb, loggingOn=debug_logging)
+            self.fmu.instantiate(callbacks=cb, loggingOn=bool(debug_logging or cats))
         except Exception:
             self.fmu.freeLibrary()
             raise FMUError(name, "fmi2Instantiate", _ERROR, log=self.log,
@@ -489,6 +494,12 @@ class _Slave:
         self.component = self.fmu.component
         _OPEN.add(id(self))
         self.states = None
+        if cats and not debug_logging:
+            arr = (ctypes.c_char_p * len(cats))(*[c.encode() for c in cats])
+            self.fns["fmi2SetDebugLogging"](self.component, 1, len(cats), arr)
+
+    def warnings(self):
+        return [m for m in self.log if m.startswith("[Warning]")]
 
     def check(self, function, status, t=None, hint=""):
         self.last_status = status
@@ -583,9 +594,11 @@ def simulate(system, stop_time, step_size, start_time=0.0, algorithm="gauss-seid
     "<instance>.<variable>" to record (default: every output of every instance, in the order
     the instances were added); rollback/max_retries: step rejection on fmi2Discard (see the
     module docstring); progress: True/False, or None = a tqdm bar on a terminal when the run
-    is expected to take longer than about 3 s; debug_logging: loggingOn of fmi2Instantiate;
+    is expected to take longer than about 3 s; debug_logging: log every category of the
+    FMUs (default: only their warning and error categories; warnings logged during the run
+    are repeated as one Python RuntimeWarning at the end);
     stats: optional dict that receives run statistics (order, steps, retries, substeps,
-    wall_time).
+    wall_time) and ``log``: {instance: the FMU's log messages, e.g. its warnings}.
 
     Returns a numpy structured array with a ``time`` column and one column per recorded
     variable; row k holds the values at t_k = start_time + k*step_size.
@@ -740,6 +753,13 @@ def simulate(system, stop_time, step_size, start_time=0.0, algorithm="gauss-seid
         for nm in reversed(names):
             if nm in slaves:
                 slaves[nm].free()
+        if stats is not None:
+            stats["log"] = {nm: list(sl.log) for nm, sl in slaves.items()}
+    warned = [(nm, sl.warnings()) for nm, sl in slaves.items() if sl.warnings()]
+    if warned:
+        _warnings.warn("FMU warnings during the co-simulation: " + "; ".join(
+            f"instance '{nm}': {w[0]}" + (f" (and {len(w) - 1} more)" if len(w) > 1 else "")
+            for nm, w in warned), RuntimeWarning, stacklevel=2)
 
     # structured result
     dtypes = [("time", np.float64)]
