@@ -67,6 +67,8 @@ enum { LOG_EVENTS = 1u << 0, LOG_WARNING = 1u << 1, LOG_ERROR = 1u << 2 };
 #define BLOB_GLUE_PART 48u
 #define BLOB_TRAILER 8u
 #define MSG_SIZE 512
+#define MAX_VR 1024   /* value references of each type must be below this */
+#define MAX_IO 64     /* Real inputs, and Real outputs, per model at most */
 
 /* Part of the instance that an FMU state saves and restores. */
 typedef struct {
@@ -86,6 +88,14 @@ typedef struct FmuStateObj {
     unsigned char data[]; /* model data_size bytes, copied with memcpy only */
 } FmuStateObj;
 
+/* Lookup built once at instantiation, so that get/set and the per-step input and
+ * output checks cost O(1) per variable instead of a scan of the whole table. */
+typedef struct {
+    short index[3][MAX_VR];       /* 1 + table position of (type, vr); 0 = no such variable */
+    unsigned short real_inputs[MAX_IO], real_outputs[MAX_IO];
+    size_t n_real_inputs, n_real_outputs;
+} Lookup;
+
 typedef struct {
     fmi2CallbackFunctions cb;     /* copy of the environment's callbacks */
     const ModelInterface *model;
@@ -98,6 +108,7 @@ typedef struct {
     void *scratch;                /* copy for rollback and init-mode evaluation */
     FmuStateObj *states;          /* FMU states owned by this instance */
     char msg[MSG_SIZE];           /* model messages */
+    Lookup *lookup;               /* own allocation: keeps the instance small (see fmi2FreeInstance) */
 } Instance;
 
 static const char *state_name(unsigned int s)
@@ -199,12 +210,29 @@ static const char *type_name(ModelVarType t)
     return t == MV_REAL ? "Real" : (t == MV_INTEGER ? "Integer" : "Boolean");
 }
 
-static const ModelVariable *find_var(const ModelInterface *m, ModelVarType type, fmi2ValueReference vr)
+static const ModelVariable *find_var(const Instance *inst, ModelVarType type, fmi2ValueReference vr)
 {
+    int k;
+    if (vr >= MAX_VR) return NULL;
+    k = inst->lookup->index[type][vr];
+    return k ? &inst->model->variables[k - 1] : NULL;
+}
+
+/* Fills the lookup of the instance from the (already checked) table. */
+static void build_index(Instance *inst)
+{
+    const ModelInterface *m = inst->model;
+    Lookup *lk = inst->lookup;
     size_t i;
-    for (i = 0; i < m->n_variables; i++)
-        if (m->variables[i].type == type && m->variables[i].vr == vr) return &m->variables[i];
-    return NULL;
+    memset(lk, 0, sizeof *lk);
+    for (i = 0; i < m->n_variables; i++) {
+        const ModelVariable *v = &m->variables[i];
+        lk->index[v->type][v->vr] = (short)(i + 1);
+        if (v->type == MV_REAL && v->causality == MV_INPUT)
+            lk->real_inputs[lk->n_real_inputs++] = (unsigned short)i;
+        if (v->type == MV_REAL && v->causality == MV_OUTPUT)
+            lk->real_outputs[lk->n_real_outputs++] = (unsigned short)i;
+    }
 }
 
 static double *real_at(void *data, const ModelVariable *v) { return (double *)((char *)data + v->offset); }
@@ -228,11 +256,22 @@ static void write_start_values(Instance *inst)
  * (type, vr) and names. Returns NULL or a description of the first problem. */
 static const char *check_table(const ModelInterface *m, char *buf, size_t n)
 {
-    size_t i, j;
+    size_t i, j, n_in = 0, n_out = 0;
     if (!m->variables || m->n_variables == 0) return "the model has no variables";
+    if (m->n_variables > 30000) return "more than 30000 variables";
     for (i = 0; i < m->n_variables; i++) {
         const ModelVariable *v = &m->variables[i];
         size_t size = v->type == MV_REAL ? sizeof(double) : sizeof(int);
+        if ((unsigned)v->type > MV_BOOLEAN || v->vr >= MAX_VR) {
+            snprintf(buf, n, "variable %s: unknown type or value reference >= %d", v->name ? v->name : "?", MAX_VR);
+            return buf;
+        }
+        if (v->type == MV_REAL && v->causality == MV_INPUT) ++n_in;
+        if (v->type == MV_REAL && v->causality == MV_OUTPUT) ++n_out;
+        if (n_in > MAX_IO || n_out > MAX_IO) {
+            snprintf(buf, n, "more than %d Real inputs or outputs", MAX_IO);
+            return buf;
+        }
         if (!v->name || v->offset + size > m->data_size) {
             snprintf(buf, n, "variable %zu: no name or offset outside the model data", i);
             return buf;
@@ -260,7 +299,7 @@ static const void *data_for_get(Instance *inst, const char *fn, ModelVarType typ
     *ok = 1;
     if (inst->g.state != ST_INIT_MODE) return inst->data;
     for (i = 0; i < nvr; i++) {
-        const ModelVariable *v = find_var(inst->model, type, vr[i]);
+        const ModelVariable *v = find_var(inst, type, vr[i]);
         if (v->causality == MV_OUTPUT || v->causality == MV_LOCAL) calculated = 1;
     }
     if (!calculated) return inst->data;
@@ -283,12 +322,12 @@ static fmi2Status get_values(fmi2Component c, const char *fn, ModelVarType type,
     if (nvr == 0) return fmi2OK;
     if (!vr || !value) return fail(inst, fn, "vr or value array is NULL (nvr = %zu)", nvr);
     for (i = 0; i < nvr; i++)
-        if (!find_var(inst->model, type, vr[i]))
+        if (!find_var(inst, type, vr[i]))
             return fail(inst, fn, "unknown value reference %u (no %s variable has it)", vr[i], type_name(type));
     data = data_for_get(inst, fn, type, vr, nvr, &ok);
     if (!ok) return fmi2Error;
     for (i = 0; i < nvr; i++) {
-        const ModelVariable *v = find_var(inst->model, type, vr[i]);
+        const ModelVariable *v = find_var(inst, type, vr[i]);
         if (type == MV_REAL) ((fmi2Real *)value)[i] = *real_at((void *)data, v);
         else if (type == MV_INTEGER) ((fmi2Integer *)value)[i] = *int_at((void *)data, v);
         else ((fmi2Boolean *)value)[i] = *int_at((void *)data, v) ? fmi2True : fmi2False;
@@ -305,7 +344,7 @@ static fmi2Status set_values(fmi2Component c, const char *fn, ModelVarType type,
     if (!vr || !value) return fail(inst, fn, "vr or value array is NULL (nvr = %zu)", nvr);
     /* check everything first, so that a refused call changes nothing */
     for (i = 0; i < nvr; i++) {
-        const ModelVariable *v = find_var(inst->model, type, vr[i]);
+        const ModelVariable *v = find_var(inst, type, vr[i]);
         if (!v) return fail(inst, fn, "unknown value reference %u (no %s variable has it)", vr[i], type_name(type));
         if (v->causality == MV_OUTPUT || v->causality == MV_LOCAL)
             return fail(inst, fn, "variable %s (vr %u) is %s and cannot be set", v->name, v->vr,
@@ -315,7 +354,7 @@ static fmi2Status set_values(fmi2Component c, const char *fn, ModelVarType type,
                         v->name, v->vr);
     }
     for (i = 0; i < nvr; i++) {
-        const ModelVariable *v = find_var(inst->model, type, vr[i]);
+        const ModelVariable *v = find_var(inst, type, vr[i]);
         if (type == MV_REAL) *real_at(inst->data, v) = ((const fmi2Real *)value)[i];
         else if (type == MV_INTEGER) *int_at(inst->data, v) = ((const fmi2Integer *)value)[i];
         else *int_at(inst->data, v) = ((const fmi2Boolean *)value)[i] != fmi2False;
@@ -410,7 +449,9 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     inst->name = (char *)functions->allocateMemory(name_len + 1, 1);
     inst->data = functions->allocateMemory(1, m->data_size);
     inst->scratch = functions->allocateMemory(1, m->data_size);
-    if (!inst->name || !inst->data || !inst->scratch) {
+    inst->lookup = (Lookup *)functions->allocateMemory(1, sizeof(Lookup));
+    if (!inst->name || !inst->data || !inst->scratch || !inst->lookup) {
+        if (inst->lookup) functions->freeMemory(inst->lookup);
         if (inst->name) functions->freeMemory(inst->name);
         if (inst->data) functions->freeMemory(inst->data);
         if (inst->scratch) functions->freeMemory(inst->scratch);
@@ -423,6 +464,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     inst->logging_on = loggingOn != fmi2False;
     inst->log_mask = inst->logging_on ? (unsigned int)LOG_ALL : 0u;
     inst->g.state = ST_INSTANTIATED;
+    build_index(inst);
     write_start_values(inst);
     log_msg(inst, fmi2OK, LOG_EVENTS, "fmi2Instantiate: %s instantiated", m->identifier);
     return inst;
@@ -442,6 +484,7 @@ void fmi2FreeInstance(fmi2Component c)
     }
     free_fn(inst->data);
     free_fn(inst->scratch);
+    free_fn(inst->lookup);
     free_fn(inst->name);
     inst->magic = 0;
     free_fn(inst);
@@ -502,6 +545,7 @@ fmi2Status fmi2Reset(fmi2Component c)
     ENTER("fmi2Reset", ST_ANY);
     memset(&inst->g, 0, sizeof inst->g);
     inst->g.state = ST_INSTANTIATED;
+    build_index(inst);
     write_start_values(inst);
     return fmi2OK;
 }
@@ -837,9 +881,9 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
     tol = 1e-9 * (fabs(inst->g.time) > 1.0 ? fabs(inst->g.time) : 1.0);
     if (!isfinite(t) || fabs(t - inst->g.time) > tol)
         return fail(inst, fn, "currentCommunicationPoint = %.17g differs from the FMU's time %.17g", t, inst->g.time);
-    for (i = 0; i < m->n_variables; i++) {
-        const ModelVariable *v = &m->variables[i];
-        if (v->type == MV_REAL && v->causality == MV_INPUT && !isfinite(*real_at(inst->data, v)))
+    for (i = 0; i < inst->lookup->n_real_inputs; i++) {
+        const ModelVariable *v = &m->variables[inst->lookup->real_inputs[i]];
+        if (!isfinite(*real_at(inst->data, v)))
             return fail(inst, fn, "input %s (vr %u) = %g is not finite; the step was not taken", v->name, v->vr,
                         *real_at(inst->data, v));
     }
@@ -852,9 +896,9 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
         return fail(inst, fn, "step from t = %.17g with h = %g failed, state restored: %s", t, h,
                     inst->msg[0] ? inst->msg : "model error");
     }
-    for (i = 0; i < m->n_variables; i++) {
-        const ModelVariable *v = &m->variables[i];
-        if (v->type == MV_REAL && v->causality == MV_OUTPUT && !isfinite(*real_at(inst->data, v))) {
+    for (i = 0; i < inst->lookup->n_real_outputs; i++) {
+        const ModelVariable *v = &m->variables[inst->lookup->real_outputs[i]];
+        if (!isfinite(*real_at(inst->data, v))) {
             double bad = *real_at(inst->data, v);
             memcpy(inst->data, inst->scratch, m->data_size);
             inst->g.last_step_status = fmi2Error;
