@@ -511,13 +511,13 @@ class _Slave:
         self.check(fname, self.fns[fname](self.component, *args), t)
 
     def set_values(self, vtype, names, values, t=None):
-        vars_ = [self.model.variables[n] for n in names]
-        vr = (c_uint * len(vars_))(*[v.valueReference for v in vars_])
+        """Set start values one by one, so that a refusal names its variable."""
         ctype = c_double if vtype == "Real" else c_int
-        buf = (ctype * len(vars_))(*[ctype(v) for v in values])
-        status = self.setters[vtype](self.component, vr, len(vars_), buf)
-        if status > _WARNING:
-            self.check(f"fmi2Set{vtype}({', '.join(names)})", status, t)
+        for name, value in zip(names, values):
+            vr = (c_uint * 1)(self.model.variables[name].valueReference)
+            status = self.setters[vtype](self.component, vr, 1, (ctype * 1)(ctype(value)))
+            if status > _WARNING:
+                self.check(f"fmi2Set{vtype}({name} = {value!r})", status, t)
 
     def free(self):
         """Terminate (when allowed) and free; never raises."""
