@@ -80,8 +80,11 @@ def test_out_of_reach_targets_clamp_inside_the_bracket_with_residual():
     assert res.v[3] == V_MAX and res.status[3] == INV_ABOVE
     assert res.v[5] == V_MIN and res.status[5] == INV_BELOW and res.residual[5] > 0
     # astronomically far: Pi_k(v_min) - u_d and Pi_k(v_max) - u_d round to the same value;
-    # then the core only promises a finite v inside the bracket and the status
-    assert res.status[7] == INV_ABOVE
+    # the tie goes to the bound on the target's side
+    assert res.status[7] == INV_ABOVE and res.v[7] == V_MAX
+    far = inverse_hysteresis_detail(prm, np.array([-3.0, 1e20, -1e20]), V_MIN, V_MAX)
+    assert far.v[1] == V_MAX and far.status[1] == INV_ABOVE
+    assert far.v[2] == V_MIN and far.status[2] == INV_BELOW
     reachable = [0, 1, 4, 6]
     assert np.all(res.status[reachable] == INV_EXACT)
     # the reported residual is the model output at the returned v minus the target

@@ -99,8 +99,14 @@ AspiInverseResult aspi_inverse_solve(const AspiParams *prm, const AspiMemory *me
                 else if (fh > 0.0) { if (!have_pos || fh < fpos) { pos = v_max; fpos = fh; have_pos = 1; } }
                 if (fl == 0.0 || fh == 0.0 || fabs(fbest) <= tol) { res.status = ASPI_INV_EXACT; break; }
                 if (!(have_neg && have_pos)) {
-                    /* no sign change anywhere seen: u_d out of reach of [v_min, v_max] */
-                    res.status = fbest > 0.0 ? ASPI_INV_BELOW : ASPI_INV_ABOVE;
+                    /* no sign change anywhere seen: u_d out of reach of [v_min, v_max];
+                     * v is the bound with the smaller |f| (on a tie: v_min below, v_max above) */
+                    res.status = fl > 0.0 ? ASPI_INV_BELOW : ASPI_INV_ABOVE;
+                    if (fabs(fl) < fabs(fh) || (fabs(fl) == fabs(fh) && res.status == ASPI_INV_BELOW)) {
+                        best = v_min; fbest = fl;
+                    } else {
+                        best = v_max; fbest = fh;
+                    }
                     break;
                 }
                 xn = 0.5 * (neg + pos);
