@@ -71,7 +71,14 @@ def run(fmus, stop_time=10.0, step=1e-3, tau=0.1, noise=0.01,
 
     names, paper_vals, fitted = _weights(truth), _values(truth), _values(params)
     rel = np.abs(fitted - paper_vals) / np.maximum(np.abs(paper_vals), 1e-12)
-    worst = int(np.argmax(rel))
+    # p0 (the regressor v itself) and the shifts with c = 1.1, 1.2 are nearly collinear:
+    # noisy data trade them against each other, their combined slope p0 + sum q_j c_j
+    # (the model's slope just after a reversal) is what the data determine
+    traded = {"p0", "q1", "q2"}
+    rest = [i for i, nm in enumerate(names) if nm not in traded]
+    worst = rest[int(np.argmax(rel[rest]))]
+    slope_paper = truth.p0 + float(np.dot(truth.q, truth.c))
+    slope_fit = params.p0 + float(np.dot(params.q, params.c))
     rows = [
         Row(NAME, "model error |e_m| (eq. 87)", "< 2.5 %",
             f"{rep.model_error_percent:.2f} % (FMU replay {np.max(np.abs(e_replay)):.2f} %)",
@@ -80,7 +87,9 @@ def run(fmus, stop_time=10.0, step=1e-3, tau=0.1, noise=0.01,
             f"{rep.tau:.5g} s ({100 * (rep.tau / tau - 1):+.2f} %)", None, "-",
             "identification.png"),
         Row(NAME, "14 weights vs the paper's", "the printed table",
-            f"largest deviation {100 * rel[worst]:.2g} % ({names[worst]})", None, "Sec. 6.2",
+            f"others within {100 * rel[worst]:.2g} % ({names[worst]} the farthest); "
+            f"p0 + sum q c = {slope_fit:.4f} vs {slope_paper:.4f} um/A (p0, q1, q2 trade)",
+            None, "Sec. 6.2",
             "identification_xv.png"),
     ]
     extra = {"identified": params, "report": rep, "truth": truth,
