@@ -1,6 +1,7 @@
 """The co-simulation master (aspifmu.cosim) against closed-form results, its ordering rule,
 its determinism, rollback on fmi2Discard and its error paths, with the project's FMUs."""
 import math
+import os
 
 import numpy as np
 import pytest
@@ -306,3 +307,58 @@ def test_fmu_warnings_reach_the_user(fmus):
             r = simulate(s, 0.1, 1e-3, stats=st)
     assert not r["controller.inFunnel"][-1]
     assert sum("[Warning]" in m for m in st["log"]["controller"]) == 1
+
+
+def _fmu_with(path, files):
+    import zipfile
+    with zipfile.ZipFile(path, "w") as z:
+        for name, text in files.items():
+            z.writestr(name, text)
+    return str(path)
+
+
+_ME_ONLY = ('<?xml version="1.0" encoding="UTF-8"?><fmiModelDescription fmiVersion="2.0" '
+            'modelName="m" guid="{1}" numberOfEventIndicators="0"><ModelExchange '
+            'modelIdentifier="m"/><ModelVariables><ScalarVariable name="x" valueReference="0" '
+            'causality="output"><Real/></ScalarVariable></ModelVariables><ModelStructure>'
+            '<Outputs><Unknown index="1"/></Outputs></ModelStructure></fmiModelDescription>')
+_FMI1 = ('<?xml version="1.0" encoding="UTF-8"?><fmiModelDescription fmiVersion="1.0" '
+         'modelName="m" modelIdentifier="m" guid="{1}" numberOfContinuousStates="0" '
+         'numberOfEventIndicators="0"><ModelVariables/></fmiModelDescription>')
+_FMI3 = ('<?xml version="1.0" encoding="UTF-8"?><fmiModelDescription fmiVersion="3.0" '
+         'modelName="m" instantiationToken="{1}"><CoSimulation modelIdentifier="m"/>'
+         '<ModelVariables><Float64 name="time" valueReference="0" causality="independent" '
+         'variability="continuous"/></ModelVariables><ModelStructure/></fmiModelDescription>')
+
+
+def test_files_that_are_not_usable_fmi2_cosimulation_fmus_are_refused(fmus, tmp_path):
+    """Each refused at add() with a ValueError naming the file and what is wrong (no raw
+    zipfile/XML/fmpy exception), and nothing instantiated."""
+    import zipfile
+    garbage = tmp_path / "garbage.fmu"
+    garbage.write_text("not a zip")
+    no_binary = tmp_path / "NoBinary.fmu"
+    with zipfile.ZipFile(fmus["AspiActuator"]) as zi, zipfile.ZipFile(no_binary, "w") as zo:
+        for item in zi.infolist():
+            if not item.filename.startswith("binaries/"):
+                zo.writestr(item, zi.read(item))
+    cases = {
+        "not a zip": (str(garbage), "not an FMU"),
+        "no modelDescription.xml": (_fmu_with(tmp_path / "empty.fmu", {"a.txt": "x"}),
+                                    "not an FMU"),
+        "broken XML": (_fmu_with(tmp_path / "broken.fmu", {"modelDescription.xml": "<fmi"}),
+                       "not an FMU"),
+        "model exchange only": (_fmu_with(tmp_path / "me.fmu", {"modelDescription.xml": _ME_ONLY}),
+                                "not a co-simulation FMU"),
+        "FMI 1.0": (_fmu_with(tmp_path / "fmi1.fmu", {"modelDescription.xml": _FMI1}),
+                    "FMI 1.0 is not supported"),
+        "FMI 3.0": (_fmu_with(tmp_path / "fmi3.fmu", {"modelDescription.xml": _FMI3}),
+                    "FMI 3.0 is not supported"),
+        "no binary for this platform": (str(no_binary), "no binary for this platform"),
+    }
+    for label, (path, expected) in cases.items():
+        with System() as s:
+            with pytest.raises(ValueError, match=expected) as info:
+                s.add("a", path)
+        assert path in str(info.value) or os.path.basename(path) in str(info.value), label
+        assert open_instances() == 0

@@ -163,12 +163,17 @@ class _Model:
     """One extracted FMU (shared by all instances of the same file)."""
 
     def __init__(self, path, unzip_root):
+        import fmpy
         from fmpy import extract, read_model_description
 
         self.path = os.path.abspath(os.fspath(path))
         if not os.path.isfile(self.path):
             raise ValueError(f"FMU file not found: {self.path}")
-        md = read_model_description(self.path)
+        try:
+            md = read_model_description(self.path)
+        except Exception as exc:  # zipfile, XML and fmpy's validation errors
+            raise ValueError(f"{self.path}: not an FMU, or its modelDescription.xml cannot be "
+                             f"read ({type(exc).__name__}: {exc})") from None
         if md.fmiVersion != "2.0":
             raise ValueError(f"{self.path}: FMI {md.fmiVersion} is not supported (FMI 2.0 only)")
         if md.coSimulation is None:
@@ -177,6 +182,13 @@ class _Model:
         self.identifier = md.coSimulation.modelIdentifier
         self.can_rollback = bool(md.coSimulation.canGetAndSetFMUstate)
         self.unzip_dir = extract(self.path, unzipdir=tempfile.mkdtemp(dir=unzip_root))
+        binary = os.path.join(self.unzip_dir, "binaries", fmpy.platform,
+                              self.identifier + fmpy.sharedLibraryExtension)
+        if not os.path.isfile(binary):
+            raise ValueError(f"{self.path}: no binary for this platform (expected "
+                             f"binaries/{fmpy.platform}/{self.identifier}"
+                             f"{fmpy.sharedLibraryExtension}); rebuild it here, e.g. with "
+                             "'fmpy compile' when it carries its sources")
         self.variables = {v.name: v for v in md.modelVariables}
         # outputs without direct feedthrough: ModelStructure dependencies list no input
         inputs = {id(v) for v in md.modelVariables if v.causality == "input"}
