@@ -101,3 +101,26 @@ def test_reproduce_exit_status_1_when_a_claim_fails(fmu_dir, tmp_path, monkeypat
     report = (tmp_path / "report.md").read_text()
     assert "| fake |  | y | 0 | 1 |  | NO |" in report
     assert read_csv(tmp_path / "fake_run.csv").shape == (3,)
+
+
+def test_simulate_summary_pairs_u_with_its_ud_under_jacobi(fmu_dir, tmp_path, capsys):
+    """Under Jacobi the plant holds the command of the previous sample: the summary's
+    compensation residual must pair each u = Pi[v] with the u_d that v was computed from
+    (with the exact model it is rounding, as under Gauss-Seidel)."""
+    for algorithm in ("gauss-seidel", "jacobi"):
+        assert main(["simulate", "--mode", "0", "--stop-time", "2", "--algorithm", algorithm,
+                     "--fmu-dir", fmu_dir, "--out", str(tmp_path / f"{algorithm}.csv")]) == 0
+        text = capsys.readouterr().out
+        residual = float(text.split("max |u - ud| ")[1].split(" um")[0])
+        assert residual < 1e-9, (algorithm, text)
+        assert "(last 2 s:" in text  # the window is the run when it is shorter than 5 s
+
+
+def test_fmu_warnings_are_one_line_messages_not_python_warning_dumps(fmu_dir, tmp_path, capsys):
+    assert main(["simulate", "--x0", "30", "--stop-time", "0.5", "--fmu-dir", fmu_dir,
+                 "--out", str(tmp_path / "w.csv")]) == 0
+    captured = capsys.readouterr()
+    assert "in funnel: no" in captured.out
+    lines = [line for line in captured.err.splitlines() if line.strip()]
+    assert len(lines) == 1 and lines[0].startswith("aspifmu simulate: warning: "), captured.err
+    assert "funnel" in lines[0] and "RuntimeWarning" not in lines[0]

@@ -31,6 +31,7 @@ import json
 import math
 import sys
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -124,11 +125,17 @@ def cmd_simulate(args):
         weight_scale=args.weight_scale, mode=args.mode,
         progress=None if args.progress else False)
     write_csv(res, args.out)
-    late = track["time"] >= track["time"][-1] - 5.0
+    window = min(5.0, args.stop_time)
+    late = track["time"] >= args.stop_time - window - 0.5 * args.step
+    # Row k+1 of the controller holds sample t_k's u_d and v. Gauss-Seidel (controller
+    # first): the plant holds that v over [t_k, t_k+1), so its u = Pi[v] is in row k+1 too;
+    # Jacobi: the plant holds the previous sample's v, so the matching u is one row later.
+    lag = 1 if args.algorithm == "jacobi" else 0
+    u, ud = res["plant.u"][1 + lag:], res["controller.ud"][1:len(res) - lag]
     print(f"mode {args.mode}, {args.algorithm}, {len(res) - 1} steps of {args.step:g} s: "
           f"max |x - xd| {np.max(np.abs(track['e'])):.4g} um "
-          f"(last 5 s: {np.max(np.abs(track['e'][late])):.4g} um), "
-          f"max |u - ud| {np.max(np.abs(res['plant.u'] - res['controller.ud'])):.3g} um, "
+          f"(last {window:g} s: {np.max(np.abs(track['e'][late])):.4g} um), "
+          f"max |u - ud| {np.max(np.abs(u - ud)):.3g} um, "
           f"max |v| {np.max(np.abs(track['v'])):.3g} A, "
           f"in funnel: {'yes' if np.all(track['inFunnel']) else 'no'}")
     print(f"result written to {args.out}")
@@ -197,11 +204,17 @@ def main(argv=None):
     if not getattr(args, "command", None):
         p.print_help()
         return 2
-    try:
-        return args.func(args)
-    except (ValueError, RuntimeError, OSError) as exc:
-        print(f"aspifmu {args.command}: error: {exc}", file=sys.stderr)
-        return 2
+    def show_warning(message, category, filename, lineno, file=None, line=None):
+        # a user-facing message, not Python's "file:line: Category: ... source line" dump
+        print(f"aspifmu {args.command}: warning: {message}", file=sys.stderr)
+
+    with warnings.catch_warnings():
+        warnings.showwarning = show_warning
+        try:
+            return args.func(args)
+        except (ValueError, RuntimeError, OSError) as exc:
+            print(f"aspifmu {args.command}: error: {exc}", file=sys.stderr)
+            return 2
 
 
 if __name__ == "__main__":  # pragma: no cover
