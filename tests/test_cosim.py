@@ -362,3 +362,13 @@ def test_files_that_are_not_usable_fmi2_cosimulation_fmus_are_refused(fmus, tmp_
                 s.add("a", path)
         assert path in str(info.value) or os.path.basename(path) in str(info.value), label
         assert open_instances() == 0
+
+
+def test_read_csv_without_data_rows_says_so(tmp_path):
+    import warnings
+    path = tmp_path / "header_only.csv"
+    path.write_text('"time","v","x"\n')
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # numpy's "input contained no data" must not leak
+        with pytest.raises(ValueError, match="header_only.csv: no data rows"):
+            cosim.read_csv(path)

@@ -955,7 +955,11 @@ def read_csv(path):
     with open(path) as f:
         header = f.readline().strip()
     names = [h.strip().strip('"') for h in header.split(",")]
-    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    with _warnings.catch_warnings():
+        _warnings.simplefilter("ignore", UserWarning)  # "input contained no data": below
+        data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    if data.size == 0:
+        raise ValueError(f"{path}: no data rows after the header")
     if data.shape[1] != len(names):
         raise ValueError(f"{path}: {len(names)} header names but {data.shape[1]} columns")
     out = np.empty(len(data), dtype=[(nm, np.float64) for nm in names])
