@@ -78,3 +78,32 @@ def test_closed_loop_under_model_mismatch_and_jacobi(fmus):
         _, tr = closed_loop.closed_loop(fmus, stop_time=10.0, **kw)
         assert np.all(tr["inFunnel"]), kw
         assert np.max(np.abs(tr["e"][tr["time"] >= 8.0])) <= 0.45, kw
+
+
+def test_closed_loop_figures_draw_the_smooth_exact_trace_above_the_noisy_one(monkeypatch, tmp_path):
+    """The identified-model-with-sensor trace is noisy and, drawn last, hid the exact one in
+    the current and x-vs-xd figures: the exact model's line must be on top."""
+    from aspifmu import report
+    from aspifmu.experiments import ExperimentResult
+
+    t = 1e-3 * np.arange(6001)
+    def track(noise):
+        d = np.zeros(len(t), dtype=[(n, float) for n in ("time", "x", "xd", "e", "funnelLow",
+                                                        "funnelUp", "v")])
+        d["time"], d["xd"] = t, 5 * np.sin(t)
+        d["x"] = d["xd"] + noise * np.sin(977 * t)
+        d["e"] = d["x"] - d["xd"]
+        d["funnelLow"], d["funnelUp"], d["v"] = -1, 1, 3 * np.sin(t) + noise * np.sin(977 * t)
+        return d
+    res = ExperimentResult("closed_loop", "", [], {"exact_tracking": track(0.0),
+                                                   "identified_tracking": track(0.3)})
+    figures = {}
+    monkeypatch.setattr(report, "_save", lambda fig, out, name: figures.setdefault(name, fig) and name)
+    report.fig_closed_loop(res, tmp_path)
+    for name in ("closed_loop_current.png", "closed_loop_tracking.png"):
+        for ax in figures[name].axes:
+            z = {line.get_label().split(",")[-1].split(" (")[0].strip(): line.get_zorder()
+                 for line in ax.get_lines()}
+            exact = [v for k, v in z.items() if k.startswith("exact")]
+            ident = [v for k, v in z.items() if k.startswith("identified")]
+            assert exact and ident and min(exact) > max(ident), (name, z)

@@ -150,12 +150,16 @@ def fig_closed_loop(res, out_dir):
     fig.suptitle("Tracking error inside the prescribed funnel (cf. paper Fig. 14)")
     out = [_save(fig, out_dir, "closed_loop_error.png")]
 
+    # the noisy identified-model trace is drawn first, below the smooth exact one
+    # (drawn last it covered the exact trace completely)
+    zorder = {"exact": 3, "identified": 2}
     fig2, bx = plt.subplots(1, 2, figsize=(11, 4.5))
     for k in keys:
         d = res.data[f"{k}_tracking"]
         late = d["time"] >= 5.0
-        bx[0].plot(d["xd"][late], d["x"][late], lw=0.7, label=names[k] + " (t ≥ 5 s)")
-        bx[1].plot(d["time"], d["x"], lw=0.7, label=f"x, {names[k]}")
+        bx[0].plot(d["xd"][late], d["x"][late], lw=0.7, label=names[k] + " (t ≥ 5 s)",
+                   zorder=zorder[k])
+        bx[1].plot(d["time"], d["x"], lw=0.7, label=f"x, {names[k]}", zorder=zorder[k])
     d = res.data[f"{keys[0]}_tracking"]
     bx[1].plot(d["time"], d["xd"], "k--", lw=0.7, label="x_d = 5 sin t")
     bx[0].set_xlabel("reference x_d (µm)")
@@ -172,7 +176,7 @@ def fig_closed_loop(res, out_dir):
     fig3, cx = plt.subplots(figsize=(8, 4))
     for k in keys:
         d = res.data[f"{k}_tracking"]
-        cx.plot(d["time"], d["v"], lw=0.6, label=names[k])
+        cx.plot(d["time"], d["v"], lw=0.6, label=names[k], zorder=zorder[k])
     cx.axhline(3, color="g", ls=":", lw=1, label="paper's ≈ ±3 A")
     cx.axhline(-3, color="g", ls=":", lw=1)
     cx.set_xlabel("time t (s)")
