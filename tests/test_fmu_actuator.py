@@ -658,6 +658,33 @@ def test_unused_entries_beyond_n_are_ignored(unzipdir):
     s.free()
 
 
+def test_outputs_are_never_non_finite(unzipdir):
+    # a quantisation step far below the resolution of x as a double leaves x as it is
+    # (res * round(x / res) overflowed to inf once x / res exceeded DBL_MAX)
+    s = Slave(unzipdir).init(x0=1.0, sensorResolution=1e-320)
+    assert s.get("x") == 1.0
+    s.fmu.doStep(0.0, 1e-3)
+    decay, gain = math.exp(-1e-3 / TAU), -math.expm1(-1e-3 / TAU)
+    assert s.get("x") == pytest.approx(decay * 1.0 + gain * s.get("u"), rel=1e-15)
+    s.free()
+    # a start value whose model output overflows is refused at initialization (as doStep
+    # refuses a step that would make an output non-finite), naming the output
+    for when in ("exit", "get"):
+        s = Slave(unzipdir)
+        s.set(v=1e308)
+        s.fmu.setupExperiment(startTime=0.0)
+        s.fmu.enterInitializationMode()
+        if when == "get":  # the calculated initial value in InitializationMode
+            assert s.status("fmi2GetReal", s.c, (ctypes.c_uint * 1)(11), 1, (ctypes.c_double * 1)()) == fmi2Error
+        else:
+            assert s.status("fmi2ExitInitializationMode", s.c) == fmi2Error
+        assert "output u (vr 11) would be " in s.last_error(), s.messages
+        s.fmu.reset()
+        s.init(v=5.0)
+        assert math.isfinite(s.get("u"))
+        s.free()
+
+
 # ------------------------------------------------------------------- logging -----
 
 def test_logging_categories_are_honoured(unzipdir):

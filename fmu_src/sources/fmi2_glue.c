@@ -238,6 +238,18 @@ static void build_index(Instance *inst)
 static double *real_at(void *data, const ModelVariable *v) { return (double *)((char *)data + v->offset); }
 static int *int_at(void *data, const ModelVariable *v) { return (int *)((char *)data + v->offset); }
 
+/* The first Real output of data that is not finite, or NULL: no call ever hands out a
+ * NaN or an infinity as an output (a step or initialization that would is refused). */
+static const ModelVariable *nonfinite_output(const Instance *inst, void *data)
+{
+    size_t i;
+    for (i = 0; i < inst->lookup->n_real_outputs; i++) {
+        const ModelVariable *v = &inst->model->variables[inst->lookup->real_outputs[i]];
+        if (!isfinite(*real_at(data, v))) return v;
+    }
+    return NULL;
+}
+
 static void write_start_values(Instance *inst)
 {
     const ModelInterface *m = inst->model;
@@ -308,6 +320,14 @@ static const void *data_for_get(Instance *inst, const char *fn, ModelVarType typ
     if (inst->model->initialize(inst->scratch, inst->g.start_time, inst->msg, sizeof inst->msg) == MODEL_ERROR) {
         fail(inst, fn, "cannot compute initial values: %s", inst->msg);
         *ok = 0;
+    } else {
+        const ModelVariable *bad = nonfinite_output(inst, inst->scratch);
+        if (bad) {
+            fail(inst, fn, "cannot compute initial values: output %s (vr %u) would be %g "
+                 "(check the start values of the inputs and parameters)", bad->name, bad->vr,
+                 *real_at(inst->scratch, bad));
+            *ok = 0;
+        }
     }
     return inst->scratch;
 }
@@ -517,6 +537,7 @@ fmi2Status fmi2EnterInitializationMode(fmi2Component c)
 fmi2Status fmi2ExitInitializationMode(fmi2Component c)
 {
     const ModelInterface *m;
+    const ModelVariable *bad;
     ENTER("fmi2ExitInitializationMode", ST_INIT_MODE);
     m = inst->model;
     memcpy(inst->scratch, inst->data, m->data_size);
@@ -524,6 +545,13 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c)
     if (m->initialize(inst->data, inst->g.start_time, inst->msg, sizeof inst->msg) == MODEL_ERROR) {
         memcpy(inst->data, inst->scratch, m->data_size);
         return fail(inst, "fmi2ExitInitializationMode", "%s", inst->msg[0] ? inst->msg : "initialization failed");
+    }
+    bad = nonfinite_output(inst, inst->data);
+    if (bad) {
+        double value = *real_at(inst->data, bad);
+        memcpy(inst->data, inst->scratch, m->data_size);
+        return fail(inst, "fmi2ExitInitializationMode", "output %s (vr %u) would be %g after initialization "
+                    "(check the start values of the inputs and parameters)", bad->name, bad->vr, value);
     }
     inst->g.time = inst->g.start_time;
     inst->g.last_successful = inst->g.start_time;
@@ -870,6 +898,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
 {
     const char *const fn = "fmi2DoStep";
     const ModelInterface *m;
+    const ModelVariable *bad;
     double t = currentCommunicationPoint, h = communicationStepSize, tol;
     size_t i;
     int rc;
@@ -896,15 +925,13 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
         return fail(inst, fn, "step from t = %.17g with h = %g failed, state restored: %s", t, h,
                     inst->msg[0] ? inst->msg : "model error");
     }
-    for (i = 0; i < inst->lookup->n_real_outputs; i++) {
-        const ModelVariable *v = &m->variables[inst->lookup->real_outputs[i]];
-        if (!isfinite(*real_at(inst->data, v))) {
-            double bad = *real_at(inst->data, v);
-            memcpy(inst->data, inst->scratch, m->data_size);
-            inst->g.last_step_status = fmi2Error;
-            return fail(inst, fn, "output %s (vr %u) would be %g after the step from t = %.17g; state restored",
-                        v->name, v->vr, bad, t);
-        }
+    bad = nonfinite_output(inst, inst->data);
+    if (bad) {
+        double value = *real_at(inst->data, bad);
+        memcpy(inst->data, inst->scratch, m->data_size);
+        inst->g.last_step_status = fmi2Error;
+        return fail(inst, fn, "output %s (vr %u) would be %g after the step from t = %.17g; state restored",
+                    bad->name, bad->vr, value, t);
     }
     inst->g.time = t + h;
     inst->g.last_successful = inst->g.time;

@@ -49,6 +49,11 @@ double sensor_measure(double x_true, double resolution, double noise_std, Sensor
 {
     double y = x_true;
     if (noise_std > 0.0) y += noise_std * sensor_gaussian(rng);
-    if (resolution > 0.0) y = resolution * round(y / resolution);
+    if (resolution > 0.0) {
+        /* Beyond 2^52 steps every double is already a multiple of the step to rounding, and
+         * y / resolution may overflow (a tiny step): leave y as it is then, never inf. */
+        double steps = y / resolution;
+        if (fabs(steps) < 4503599627370496.0) y = resolution * round(steps);
+    }
     return y;
 }

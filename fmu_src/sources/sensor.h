@@ -1,6 +1,7 @@
 /* sensor.h: the displacement sensor of the experiment (MODEL.md section 7): the true x
  * plus seeded Gaussian noise, quantised to the sensor's resolution,
  *     x_meas = Q(x + noiseStd * n_k),   Q(y) = res * round(y / res)   (res = 0: Q(y) = y),
+ * (Q(y) = y where |y / res| >= 2^52: the step is below the resolution of y as a double),
  * i.e. noise enters before the ADC. n_k is a standard normal sample from a counter-based
  * generator (splitmix64 of seed and a draw counter, Box-Muller), so the whole stream is
  * determined by the two integers in SensorRng: saving and restoring them (they live in
