@@ -62,6 +62,10 @@ def _paper_with(**changes):
     (dict(q=np.ones(MAX_SHIFT + 1), c=np.ones(MAX_SHIFT + 1)), "q"),    # too many shifts
     (dict(p=[[1.0, 2.0]], r=[[0.0, 1.0]]), "p"),
     (dict(g1="a lot"), "g1"),
+    (dict(p=np.array(PAPER_P) + 1e-3j), "p"),   # complex: not silently truncated to its real part
+    (dict(c=[1.1, 1.2, 1.8j]), "c"),
+    (dict(r=None), "r"),                        # not a sequence
+    (dict(q={"a": 1.0}), "q"),
 ])
 def test_bad_parameters_raise_value_error_naming_the_field(changes, field):
     with pytest.raises(ValueError) as info:

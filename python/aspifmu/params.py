@@ -27,6 +27,10 @@ JSON_VERSION = 1
 
 
 def _as_vector(value: Any, name: str) -> np.ndarray:
+    if value is None:
+        raise ValueError(f"{name}: expected a sequence of numbers, got None")
+    if np.iscomplexobj(value):  # np.array(..., float64) would drop the imaginary part
+        raise ValueError(f"{name}: expected real numbers, got complex values")
     try:
         a = np.array(value, dtype=np.float64)
     except (TypeError, ValueError) as exc:
