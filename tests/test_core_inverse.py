@@ -114,6 +114,10 @@ def test_bad_inputs_raise():
         inverse_hysteresis(prm, [1.0], 2.0, 1.0)
     with pytest.raises(ValueError, match="v_min"):
         inverse_hysteresis(prm, [1.0], -np.inf, 1.0)
+    with pytest.raises(ValueError, match="v_min"):
+        inverse_hysteresis(prm, [1.0], "low", 1.0)
+    with pytest.raises(ValueError, match="v_max"):
+        inverse_hysteresis(prm, [1.0], -1.0, None)
     with pytest.raises(ValueError, match=r"ud\[1\]"):
         inverse_hysteresis(prm, [1.0, np.nan])
     with pytest.raises(ValueError, match="1-D"):

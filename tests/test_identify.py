@@ -133,6 +133,16 @@ def test_bad_inputs_say_what_to_fix(excitation):
         identify(v, x, prm.r, prm.c, x0=0.0)
     with pytest.raises(ValueError, match="tau_bounds"):
         identify(v, x, prm.r, prm.c, dt=DT, tau_bounds=(1.0, 0.1))
+    # arguments of the wrong kind are named too
+    with pytest.raises(ValueError, match="dt"):
+        identify(v, x, prm.r, prm.c, dt="1 ms")
+    with pytest.raises(ValueError, match="x0"):
+        identify(v, x, prm.r, prm.c, dt=DT, x0="zero")
+    for bounds in [(0.1,), None, ("a", 1.0)]:
+        with pytest.raises(ValueError, match="tau_bounds"):
+            identify(v, x, prm.r, prm.c, dt=DT, tau_bounds=bounds)
+    with pytest.raises(ValueError, match="p0_min"):
+        identify(v, x, prm.r, prm.c, p0_min="tiny")
     with pytest.raises(ValueError, match=r"r\[2\]"):
         identify(v, x, [1.0, 0.5], prm.c)
     with pytest.raises(ValueError, match=r"c\[1\]"):

@@ -24,7 +24,7 @@ from scipy.optimize import minimize_scalar, nnls
 
 from . import _core
 from .model import _series, hysteresis
-from .params import AspiParameters
+from .params import AspiParameters, _as_scalar
 
 DEFAULT_R1 = 100.0
 DEFAULT_P0_MIN = 1e-6
@@ -163,14 +163,17 @@ def _check_inputs(v, x, dt, x0, tau_bounds, n_columns):
         if x0 is not None:
             raise ValueError("x0: an initial state only makes sense with dynamics; give dt too")
         return v, x, None, None, None
-    dt = float(dt)
+    dt = _as_scalar(dt, "dt")
     if not (np.isfinite(dt) and dt > 0.0):
         raise ValueError(f"dt = {dt}: the sample time must be finite and > 0 (seconds)")
-    lo, hi = (float(b) for b in tau_bounds)
+    try:
+        lo, hi = (float(b) for b in tau_bounds)
+    except (TypeError, ValueError):
+        lo = hi = float("nan")
     if not (np.isfinite(lo) and np.isfinite(hi) and 0.0 < lo < hi):
-        raise ValueError(f"tau_bounds = {tau_bounds}: need 0 < low < high (seconds)")
+        raise ValueError(f"tau_bounds = {tau_bounds!r}: need two numbers 0 < low < high (seconds)")
     if x0 is not None:
-        x0 = float(x0)
+        x0 = _as_scalar(x0, "x0")
         if not np.isfinite(x0):
             raise ValueError(f"x0 = {x0}: must be finite")
     return v, x, dt, x0, (lo, hi)
@@ -201,7 +204,7 @@ def identify(v, x, r, c, dt: Optional[float] = None, *, x0: Optional[float] = No
     n_weights = template.core().n_regressors
     v, x, dt, x0, bounds = _check_inputs(v, x, dt, x0, tau_bounds,
                                          n_weights + (0 if dt is None or x0 is not None else 2))
-    p0_min = float(p0_min)
+    p0_min = _as_scalar(p0_min, "p0_min")
     if not (np.isfinite(p0_min) and p0_min > 0.0):
         raise ValueError(f"p0_min = {p0_min}: must be finite and > 0 (a valid model needs p0 > 0)")
     C = _core.regressors(template.core(), v)

@@ -12,7 +12,7 @@ from typing import NamedTuple, Tuple, Union
 import numpy as np
 
 from . import _core
-from .params import AspiParameters
+from .params import AspiParameters, _as_scalar
 
 #: status codes of inverse_hysteresis_detail (aspi_inverse_step's AspiInverseStatus)
 INV_EXACT = _core.INV_EXACT
@@ -45,7 +45,7 @@ def _series(x, name: str) -> np.ndarray:
 
 
 def _bracket(v_min: float, v_max: float) -> Tuple[float, float]:
-    v_min, v_max = float(v_min), float(v_max)
+    v_min, v_max = _as_scalar(v_min, "v_min"), _as_scalar(v_max, "v_max")
     if not (np.isfinite(v_min) and np.isfinite(v_max) and v_min < v_max):
         raise ValueError(f"v_min, v_max = {v_min}, {v_max}: need finite bounds with v_min < v_max")
     return v_min, v_max
