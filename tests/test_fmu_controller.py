@@ -263,6 +263,10 @@ CLOSED_LOOP_CASES = {
     "weights +15%": (1e-3, scaled_weights(1.15)),
     "weights -15%": (1e-3, scaled_weights(0.85)),
     "sensor quantisation+noise": (1e-3, {"sensorResolution": 0.03553, "noiseStd": 0.02, "seed": 7}),
+    # the issue asks for both steps: the variants at 1e-4 too
+    "weights +15% h=1e-4": (1e-4, scaled_weights(1.15)),
+    "weights -15% h=1e-4": (1e-4, scaled_weights(0.85)),
+    "sensor quantisation+noise h=1e-4": (1e-4, {"sensorResolution": 0.03553, "noiseStd": 0.02, "seed": 7}),
 }
 
 
