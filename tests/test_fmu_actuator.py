@@ -68,12 +68,15 @@ def run(slave, v, steps, t0=0.0):
 
 
 def reference(v, steps, x0, tau=TAU, params=None):
-    """u_k = Pi[v_0..v_k] and x_{k+1} = decay_k x_k + gain_k u_k with the C core."""
+    """u_k = Pi[v_0..v_k] by the C core (aspifmu.hysteresis), and the exact solution of
+    tau x' = -x + u_k over each step, x_{k+1} = e^{-h_k/tau} x_k + (1 - e^{-h_k/tau}) u_k,
+    written out here (not the core's first_order_coefficients, so that the FMU's
+    discretisation is checked against an independent formula)."""
     params = aspifmu.paper_parameters() if params is None else params
     u = aspifmu.hysteresis(params, np.asarray(v, dtype=float))
     x = [x0]
     for k, h in enumerate(steps):
-        decay, gain = _core.step_coefficients(float(h), tau)
+        decay, gain = math.exp(-float(h) / tau), -math.expm1(-float(h) / tau)
         x.append(decay * x[-1] + gain * u[k])
     return np.array(x), u
 
