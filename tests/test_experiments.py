@@ -107,3 +107,13 @@ def test_closed_loop_figures_draw_the_smooth_exact_trace_above_the_noisy_one(mon
             exact = [v for k, v in z.items() if k.startswith("exact")]
             ident = [v for k, v in z.items() if k.startswith("identified")]
             assert exact and ident and min(exact) > max(ident), (name, z)
+
+
+def test_identification_weight_row_does_not_round_the_worst_error_down(ident):
+    """"others within X %" must be an upper bound of the non-traded weights' errors."""
+    row = next(r for r in ident.rows if r.quantity.startswith("14 weights"))
+    stated = float(row.this_run.split("within ")[1].split(" %")[0])
+    table = {nm: (paper, fit) for nm, paper, fit in ident.extra["parameter_table"]}
+    worst = max(abs(fit - paper) / abs(paper) for nm, (paper, fit) in table.items()
+                if nm not in ("p0", "q1", "q2"))
+    assert stated >= 100 * worst, (stated, 100 * worst)

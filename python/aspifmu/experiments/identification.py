@@ -15,6 +15,8 @@ from x[k] and v[k]).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .. import identify, paper_parameters
@@ -87,7 +89,7 @@ def run(fmus, stop_time=10.0, step=1e-3, tau=0.1, noise=0.01,
             f"{rep.tau:.5g} s ({100 * (rep.tau / tau - 1):+.2f} %)", None, "-",
             "identification.png"),
         Row(NAME, "14 weights vs the paper's", "the printed table",
-            f"others within {100 * rel[worst]:.2g} % ({names[worst]} the farthest); "
+            f"others within {math.ceil(1000 * rel[worst]) / 10:g} % ({names[worst]} the farthest); "
             f"p0 + sum q c = {slope_fit:.4f} vs {slope_paper:.4f} um/A (p0, q1, q2 trade)",
             None, "Sec. 6.2",
             "identification_xv.png"),
