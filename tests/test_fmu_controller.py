@@ -631,3 +631,20 @@ def test_performance_function_starts_at_the_start_time(unzipped):
         assert s.get("inFunnel") is True
     finally:
         s.free()
+
+
+def test_documentation_lists_every_addition_to_the_paper_as_a_deviation(fmus):
+    """Each controller parameter the paper does not have is explained in the FMU's
+    documentation under "Deviations from the paper", as are the sampled-data discretisation,
+    the exact inverse and the worst-case step bound."""
+    import re
+    import zipfile
+    with zipfile.ZipFile(fmus[CTRL]) as zf:
+        doc = zf.read("documentation/index.html").decode("utf-8")
+    deviations = doc.split("Deviations from the paper", 1)[1].split("</ul>", 1)[0]
+    for name in ("satWidth", "zetaMin", "zetaMax", "DMax", "vMin", "vMax", "zeta0", "a0", "D0",
+                 "ASPI_PPC_EDGE"):
+        assert f"<code>{name}</code>" in deviations or name in re.sub("<[^>]+>", "", deviations), name
+    for topic in ("Sampled data", "Signs", "The factor r1", "Projection", "The inverse"):
+        assert f"<b>{topic}</b>" in deviations, topic
+    assert "<code>ASPI_INVERSE_MAX_ITER</code> = 64" in doc and "Worst case" in doc
