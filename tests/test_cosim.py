@@ -372,3 +372,10 @@ def test_read_csv_without_data_rows_says_so(tmp_path):
         warnings.simplefilter("error")  # numpy's "input contained no data" must not leak
         with pytest.raises(ValueError, match="header_only.csv: no data rows"):
             cosim.read_csv(path)
+
+
+def test_a_run_too_large_for_memory_is_refused_before_anything_starts(fmus):
+    with closed_loop_system(fmus) as s:
+        with pytest.raises(ValueError, match=r"45000000000 steps .* GiB.*larger step_size"):
+            simulate(s, 45.0, 1e-9)
+    assert open_instances() == 0

@@ -215,6 +215,10 @@ def main(argv=None):
         except (ValueError, RuntimeError, OSError) as exc:
             print(f"aspifmu {args.command}: error: {exc}", file=sys.stderr)
             return 2
+        except MemoryError:
+            print(f"aspifmu {args.command}: error: out of memory; use a larger --step or a "
+                  "shorter --stop-time", file=sys.stderr)
+            return 2
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -635,7 +635,6 @@ def simulate(system, stop_time, step_size, start_time=0.0, algorithm="gauss-seid
     if n < 1 or abs(n * h - (tend - t0)) > 1e-9 * max(1.0, abs(tend - t0)):
         raise ValueError(f"stop_time - start_time = {tend - t0!r} is not a multiple of "
                          f"step_size = {h!r}")
-    times = t0 + h * np.arange(n + 1)
 
     names = list(system.instances)
     if order is None:
@@ -663,6 +662,17 @@ def simulate(system, stop_time, step_size, start_time=0.0, algorithm="gauss-seid
             rec.append((inst, v.name))
     if len(set(rec)) != len(rec):
         raise ValueError("outputs: a variable is listed twice")
+    # the result (and the external inputs) are held in memory: refuse what cannot fit
+    # before instantiating anything (a typo in the step size, e.g. 1e-9 for 1e-3)
+    need = 8.0 * (n + 1) * (len(rec) + len(system.inputs) + 2)
+    avail = _physical_memory()
+    if avail is not None and need > 0.5 * avail:
+        raise ValueError(
+            f"{n} steps of {h:g} s recording {len(rec)} variables need about "
+            f"{need / 2**30:.3g} GiB, more than half of this machine's memory "
+            f"({avail / 2**30:.3g} GiB): use a larger step_size, a shorter run or fewer "
+            "outputs")
+    times = t0 + h * np.arange(n + 1)
 
     # value slots: every variable that is recorded, connected or fed from outside
     slot = {}
@@ -786,6 +796,14 @@ def simulate(system, stop_time, step_size, start_time=0.0, algorithm="gauss-seid
         result[f"{inst}.{var}"] = col if dtypes[j + 1][1] is np.float64 else (
             col != 0 if dtypes[j + 1][1] is np.bool_ else np.round(col))
     return result
+
+
+def _physical_memory():
+    """Bytes of physical memory, or None where the OS does not say."""
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (AttributeError, ValueError, OSError):  # pragma: no cover - not POSIX
+        return None
 
 
 def _set(s, io, vals, t):
