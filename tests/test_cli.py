@@ -124,3 +124,9 @@ def test_fmu_warnings_are_one_line_messages_not_python_warning_dumps(fmu_dir, tm
     lines = [line for line in captured.err.splitlines() if line.strip()]
     assert len(lines) == 1 and lines[0].startswith("aspifmu simulate: warning: "), captured.err
     assert "funnel" in lines[0] and "RuntimeWarning" not in lines[0]
+
+
+def test_simulate_progress_flag_shows_the_bar(fmu_dir, tmp_path, capsys):
+    assert main(["simulate", "--stop-time", "1", "--progress", "--fmu-dir", fmu_dir,
+                 "--out", str(tmp_path / "p.csv")]) == 0
+    assert "co-simulation" in capsys.readouterr().err  # tqdm's bar, on stderr

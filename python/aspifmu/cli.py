@@ -123,7 +123,7 @@ def cmd_simulate(args):
         model=model, resolution=args.resolution, noise=args.noise, seed=args.seed,
         amplitude=args.amplitude, frequency=freq, algorithm=args.algorithm,
         weight_scale=args.weight_scale, mode=args.mode,
-        progress=None if args.progress else False)
+        progress=True if args.progress else None)
     write_csv(res, args.out)
     window = min(5.0, args.stop_time)
     late = track["time"] >= args.stop_time - window - 0.5 * args.step
@@ -193,7 +193,8 @@ def parser():
     s.add_argument("--seed", type=int, default=1, help="noise seed (default 1)")
     s.add_argument("--fmu-dir", default="build/fmus", help="where the FMUs are built (default build/fmus)")
     s.add_argument("--out", default="simulation.csv", help="result CSV (default simulation.csv)")
-    s.add_argument("--progress", action="store_true", help="show a progress bar")
+    s.add_argument("--progress", action="store_true",
+                   help="always show a progress bar (default: on a terminal, for runs longer than about 3 s)")
     s.set_defaults(func=cmd_simulate)
     return p
 
