@@ -113,6 +113,18 @@ def test_tau_outside_bounds_is_flagged(excitation, lagged):
     assert report.tau_at_bound
 
 
+def test_scipy_nnls_is_not_one_of_the_unstable_releases():
+    # scipy 1.12-1.15 shipped a reimplemented nnls that stops with "Maximum number of
+    # iterations reached" on identify's problems (e.g. the zero column of the test above,
+    # seen with scipy 1.13.1, the newest for Python 3.9) or returns a wrong residual;
+    # pyproject.toml excludes them, and this says so when an environment has one anyway.
+    import scipy
+
+    major, minor = (int(x) for x in scipy.__version__.split(".")[:2])
+    assert not (major == 1 and 12 <= minor <= 15), \
+        f"scipy {scipy.__version__}: its nnls is unreliable; install scipy 1.11 or >= 1.16"
+
+
 def test_bad_inputs_say_what_to_fix(excitation):
     prm = paper_parameters()
     _t, v = excitation
