@@ -379,3 +379,21 @@ def test_a_run_too_large_for_memory_is_refused_before_anything_starts(fmus):
         with pytest.raises(ValueError, match=r"45000000000 steps .* GiB.*larger step_size"):
             simulate(s, 45.0, 1e-9)
     assert open_instances() == 0
+
+
+def test_an_fmu_that_can_be_instantiated_only_once_is_not_added_twice(fmus, tmp_path):
+    import zipfile
+    once = tmp_path / "Once.fmu"
+    with zipfile.ZipFile(fmus["AspiActuator"]) as zi, zipfile.ZipFile(once, "w") as zo:
+        for item in zi.infolist():
+            data = zi.read(item)
+            if item.filename == "modelDescription.xml":
+                data = data.replace(b'canBeInstantiatedOnlyOncePerProcess="false"',
+                                    b'canBeInstantiatedOnlyOncePerProcess="true"')
+            zo.writestr(item, data)
+    with System() as s:
+        s.add("A", once)
+        with pytest.raises(ValueError, match="can be instantiated only once per process.*'A'"):
+            s.add("B", once)
+        s.add("C", fmus["AspiActuator"])  # another FMU is fine
+        assert list(s.instances) == ["A", "C"]

@@ -266,6 +266,11 @@ class System:
         model = self._models.get(key)
         if model is None:
             model = self._models[key] = _Model(key, self._unzip_root)
+        if model.md.coSimulation.canBeInstantiatedOnlyOncePerProcess:
+            same = [n for n, cfg in self.instances.items() if cfg["model"] is model]
+            if same:
+                raise ValueError(f"{model.path}: this FMU can be instantiated only once per "
+                                 f"process and is already instance '{same[0]}'")
         self.instances[name] = {"model": model, "start": {}, "intercept": intercept}
         for var, value in (start_values or {}).items():
             self.set_start(f"{name}.{var}", value)
