@@ -14,11 +14,14 @@ from __future__ import annotations
 import ctypes
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
+import sysconfig
 import tempfile
 import textwrap
+import zipfile
 from pathlib import Path
 
 from fmpy import calloc, extract, free, read_model_description
@@ -146,3 +149,27 @@ def run_child(code: str, fmus: dict | None = None, timeout: float = 120.0) -> st
                 how = f"killed by signal {-proc.returncode} (crash)"
         raise AssertionError(f"child process failed: {how}\n--- stdout\n{proc.stdout}\n--- stderr\n{proc.stderr}")
     return proc.stdout
+
+
+def rebuild_from_sources(fmu, out_dir) -> Path:
+    """`fmpy compile` on a copy of `fmu` without its binaries/, so that the binary it then
+    holds can only come from its sources/. Returns the rebuilt FMU's path.
+
+    fmpy compile runs `cmake` from PATH; the test extra installs the cmake wheel into this
+    interpreter's scripts folder, which is not on PATH in an unactivated virtual env. Not a
+    skip: without cmake the FMU's claim to rebuild from sources would go unchecked."""
+    fmu = Path(fmu)
+    path = os.pathsep.join([sysconfig.get_path("scripts"), os.environ.get("PATH", "")])
+    assert shutil.which("cmake", path=path), \
+        "cmake not found: `pip install cmake` (part of the test extra, .[test])"
+    rebuilt = Path(out_dir) / fmu.name
+    with zipfile.ZipFile(fmu) as src, zipfile.ZipFile(rebuilt, "w") as dst:
+        for item in src.infolist():
+            if not item.filename.startswith("binaries/"):
+                dst.writestr(item, src.read(item))
+    proc = subprocess.run([sys.executable, "-m", "fmpy", "compile", str(rebuilt)], cwd=out_dir,
+                          capture_output=True, text=True, env=dict(os.environ, PATH=path))
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    with zipfile.ZipFile(rebuilt) as zf:
+        assert f"binaries/linux64/{fmu.stem}.so" in zf.namelist()
+    return rebuilt

@@ -10,7 +10,6 @@ import shutil
 import struct
 import subprocess
 import sys
-import sysconfig
 import threading
 import zipfile
 from pathlib import Path
@@ -22,7 +21,7 @@ from fmpy.validation import validate_fmu
 
 import aspifmu
 from aspifmu import _core, fmubuild
-from fmu_harness import Slave, fmi2Error, fmi2OK, fnv1a
+from fmu_harness import Slave, fmi2Error, fmi2OK, fnv1a, rebuild_from_sources
 
 ACT = "AspiActuator"
 REPO = Path(__file__).resolve().parents[1]
@@ -783,23 +782,7 @@ def test_instances_in_parallel_threads_match_solo_runs(unzipdir):
 # ------------------------------------------------------ rebuild from sources/ -----
 
 def test_fmpy_compile_from_sources_is_bit_identical(act, tmp_path, run_child):
-    # fmpy compile runs `cmake` from PATH; the test extra installs the cmake wheel into this
-    # interpreter's scripts folder, which is not on PATH in an unactivated virtual env.
-    # Not a skip: without cmake this claim of the FMU would go unchecked.
-    path = os.pathsep.join([sysconfig.get_path("scripts"), os.environ.get("PATH", "")])
-    assert shutil.which("cmake", path=path), \
-        "cmake not found: `pip install cmake` (part of the test extra, .[test])"
-    # the FMU without its binary, so that what runs below can only come from sources/
-    rebuilt = tmp_path / f"{ACT}.fmu"
-    with zipfile.ZipFile(act) as src, zipfile.ZipFile(rebuilt, "w") as dst:
-        for item in src.infolist():
-            if not item.filename.startswith("binaries/"):
-                dst.writestr(item, src.read(item))
-    proc = subprocess.run([sys.executable, "-m", "fmpy", "compile", str(rebuilt)], cwd=tmp_path,
-                          capture_output=True, text=True, env=dict(os.environ, PATH=path))
-    assert proc.returncode == 0, proc.stdout + proc.stderr
-    with zipfile.ZipFile(rebuilt) as zf:
-        assert f"binaries/linux64/{ACT}.so" in zf.namelist()
+    rebuilt = rebuild_from_sources(act, tmp_path)
     # load and run both in a child (a broken rebuild must not crash pytest), compare bitwise
     run_child(r"""
         import numpy as np

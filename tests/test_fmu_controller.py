@@ -588,23 +588,8 @@ def test_fmpy_compile_from_sources_is_bit_identical(fmus, tmp_path, run_child):
     the rebuilt binary computes bit-identical outputs. Not a skip without cmake (the test
     extra installs it into this interpreter's scripts folder, which an unactivated virtual
     env does not put on PATH): the claim would go unchecked."""
-    import os
-    import shutil
-    import sysconfig
-    import zipfile
-    path = os.pathsep.join([sysconfig.get_path("scripts"), os.environ.get("PATH", "")])
-    assert shutil.which("cmake", path=path), \
-        "cmake not found: `pip install cmake` (part of the test extra, .[test])"
-    rebuilt = tmp_path / f"{CTRL}.fmu"  # the FMU without its binary: only sources/ can rebuild it
-    with zipfile.ZipFile(fmus[CTRL]) as src, zipfile.ZipFile(rebuilt, "w") as dst:
-        for item in src.infolist():
-            if not item.filename.startswith("binaries/"):
-                dst.writestr(item, src.read(item))
-    proc = subprocess.run([sys.executable, "-m", "fmpy", "compile", str(rebuilt)], cwd=tmp_path,
-                          capture_output=True, text=True, env=dict(os.environ, PATH=path))
-    assert proc.returncode == 0, proc.stdout + proc.stderr
-    with zipfile.ZipFile(rebuilt) as zf:
-        assert f"binaries/linux64/{CTRL}.so" in zf.namelist()
+    from fmu_harness import rebuild_from_sources
+    rebuilt = rebuild_from_sources(fmus[CTRL], tmp_path)
     run_child(r"""
         import numpy as np
         def go(path):
