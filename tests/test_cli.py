@@ -130,3 +130,26 @@ def test_simulate_progress_flag_shows_the_bar(fmu_dir, tmp_path, capsys):
     assert main(["simulate", "--stop-time", "1", "--progress", "--fmu-dir", fmu_dir,
                  "--out", str(tmp_path / "p.csv")]) == 0
     assert "co-simulation" in capsys.readouterr().err  # tqdm's bar, on stderr
+
+
+def test_version_flag_prints_the_package_version(capsys):
+    import aspifmu
+    with pytest.raises(SystemExit) as exc:
+        main(["--version"])
+    assert exc.value.code == 0
+    assert capsys.readouterr().out.strip() == f"aspifmu {aspifmu.__version__}"
+    proc = subprocess.run([sys.executable, "-m", "aspifmu", "--version"],
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0 and proc.stdout.strip() == f"aspifmu {aspifmu.__version__}"
+
+
+def test_every_subcommand_module_is_listed_and_registered():
+    """A subcommand is a module of aspifmu.cli plus one line in SUBCOMMANDS: every such
+    module is listed, and every listed name parses as a subcommand."""
+    import pkgutil
+
+    from aspifmu import cli
+    modules = {m.name for m in pkgutil.iter_modules(cli.__path__) if not m.name.startswith("_")}
+    assert modules == set(cli.SUBCOMMANDS)
+    choices = next(a for a in cli.parser()._actions if a.dest == "command").choices
+    assert list(choices) == cli.SUBCOMMANDS

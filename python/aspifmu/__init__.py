@@ -10,7 +10,7 @@ from .model import (CompensationError, compensation_error, hysteresis, inverse_h
                     inverse_hysteresis_detail, pi_inverse, pi_operator, shift_part)
 from .identify import IdentificationReport, identify
 
-__version__ = "0.1.0"
+from ._version import __version__
 
 __all__ = [
     "AspiParameters", "paper_parameters", "start_values",
