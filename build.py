@@ -10,11 +10,13 @@ import importlib.util
 
 HERE = Path(__file__).resolve().parent
 
-# Load aspifmu/fmubuild.py on its own: building the FMUs must not need the package's
-# compiled extension (aspifmu/__init__ imports it).
-_spec = importlib.util.spec_from_file_location("aspifmu_fmubuild", HERE / "python" / "aspifmu" / "fmubuild.py")
+# Load the package aspifmu/fmubuild/ on its own: building the FMUs must not need the
+# package's compiled extension (aspifmu/__init__ imports it).
+_PACKAGE = HERE / "python" / "aspifmu" / "fmubuild"
+_spec = importlib.util.spec_from_file_location("aspifmu_fmubuild", _PACKAGE / "__init__.py",
+                                               submodule_search_locations=[str(_PACKAGE)])
 fmubuild = importlib.util.module_from_spec(_spec)
-sys.modules[_spec.name] = fmubuild  # dataclasses look the module up by name
+sys.modules[_spec.name] = fmubuild  # relative imports and dataclasses look it up by name
 _spec.loader.exec_module(fmubuild)
 
 

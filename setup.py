@@ -10,6 +10,7 @@ Two things need code here:
   Editable installs skip the copy: aspifmu.fmubuild finds <repo>/fmu_src directly.
 """
 import os
+import runpy
 import shutil
 import sys
 
@@ -24,7 +25,11 @@ FMU_SRC = "fmu_src"
 CORE_DIR = os.path.join(FMU_SRC, "sources")
 CORE_SOURCES = [os.path.join(CORE_DIR, name + ".c")
                 for name in ("aspi_params", "hysteresis", "inverse", "dynamics")]
-CORE_CFLAGS = ["-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-O2", "-fPIC"]
+
+# The flags are written once, in aspifmu/fmubuild/cflags.py (plain data), for the FMUs and
+# this core alike; it is loaded by path because the package is not importable yet.
+_CFLAGS = runpy.run_path(os.path.join(HERE, "python", "aspifmu", "fmubuild", "cflags.py"))
+CORE_CFLAGS = _CFLAGS["C_FLAGS"] + _CFLAGS["PIC_FLAGS"]
 
 # Keep relative paths: setuptools rejects absolute source paths in a build from a
 # checkout, and pip runs setup.py with the project folder as working directory.

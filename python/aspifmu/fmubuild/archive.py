@@ -1,0 +1,40 @@
+"""Writing the FMU archive, and the stamp that lets an unchanged FMU be skipped."""
+from __future__ import annotations
+
+import hashlib
+import zipfile
+from pathlib import Path
+
+from .compiler import CFLAGS
+from .sources import fmpy_include_dir
+
+__all__ = ["build_digest", "zip_add"]
+
+_ZIP_DATE = (1980, 1, 1, 0, 0, 0)  # fixed timestamps: identical inputs give identical FMUs
+
+
+def zip_add(zf: zipfile.ZipFile, name: str, data: bytes, mode: int = 0o644) -> None:
+    """Adds ``data`` as ``name`` with a fixed date and Unix permissions ``mode``."""
+    zi = zipfile.ZipInfo(name, date_time=_ZIP_DATE)
+    zi.compress_type = zipfile.ZIP_DEFLATED
+    zi.external_attr = (0o100000 | mode) << 16
+    zf.writestr(zi, data)
+
+
+def _build_code() -> list[Path]:
+    """The files of this package: a change to the build itself rebuilds every FMU."""
+    here = Path(__file__).resolve().parent
+    return sorted(p for p in here.iterdir() if p.is_file() and p.suffix in (".py", ".html"))
+
+
+def build_digest(model_id: str, files: list[Path], extra: list[Path]) -> str:
+    """SHA-256 over everything an FMU is built from: flags, build code, FMI headers,
+    the source ``files`` and ``extra`` inputs (missing files count as such)."""
+    h = hashlib.sha256()
+    h.update(" ".join(CFLAGS).encode())
+    h.update(model_id.encode())
+    for p in _build_code() + [fmpy_include_dir() / "fmi2Functions.h"] + files + extra:
+        h.update(p.name.encode() + b"\0")
+        h.update(p.read_bytes() if p.is_file() else b"<missing>")
+        h.update(b"\0")
+    return h.hexdigest()

@@ -1,0 +1,108 @@
+"""Building the FMUs: compile, read the table, generate the XML and documentation, zip."""
+from __future__ import annotations
+
+import os
+import shutil
+import tempfile
+import zipfile
+from pathlib import Path
+
+from .archive import build_digest, zip_add
+from .compiler import compile_fmu_binary
+from .description import model_description_xml
+from .documentation import documentation_html
+from .sources import fmu_src_dir, model_ids, source_files
+from .table import read_model
+
+__all__ = ["PLATFORM", "build_fmu", "build_fmus"]
+
+PLATFORM = "linux64"
+
+
+def build_fmu(model_id: str, out_dir: str | os.PathLike = "build/fmus", force: bool = False,
+              update_sources: bool = True, src: Path | None = None) -> Path:
+    """Builds one FMU (see `build_fmus`).
+
+    Returns
+    -------
+    Path
+        ``<out_dir>/<model_id>.fmu``.
+    """
+    src = fmu_src_dir() if src is None else Path(src)
+    model_dir = src / model_id
+    if not (model_dir / "model.c").is_file():
+        raise RuntimeError(f"no model {model_id!r}: {model_dir / 'model.c'} does not exist "
+                           f"(models: {', '.join(model_ids(src)) or 'none'})")
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    fmu_path = out_dir / f"{model_id}.fmu"
+    stamp = out_dir / f".{model_id}.stamp"
+    files = source_files(src, model_id)
+    fragment_path = model_dir / "documentation.html"
+    digest = build_digest(model_id, files, [fragment_path])
+    if not force and fmu_path.is_file() and stamp.is_file() and stamp.read_text().strip() == digest:
+        return fmu_path
+
+    with tempfile.TemporaryDirectory(prefix=f"aspifmu-{model_id}-") as tmp:
+        lib = Path(tmp) / f"{model_id}.so"
+        compile_fmu_binary(src, model_id, lib)
+        info = read_model(lib)
+        if info.identifier != model_id:
+            raise RuntimeError(f"fmu_src/{model_id}/model.c declares modelIdentifier {info.identifier!r}; "
+                               f"it must equal its folder name {model_id!r}")
+        xml = model_description_xml(info, [p.name for p in files])
+        fragment = fragment_path.read_text(encoding="utf-8") if fragment_path.is_file() else ""
+        doc = documentation_html(info, fragment)
+        if update_sources:
+            _write_committed_description(model_dir / "modelDescription.xml", xml)
+        tmp_fmu = Path(tmp) / f"{model_id}.fmu"
+        with zipfile.ZipFile(tmp_fmu, "w") as zf:
+            zip_add(zf, "modelDescription.xml", xml.encode("utf-8"))
+            zip_add(zf, f"binaries/{PLATFORM}/{model_id}.so", lib.read_bytes(), 0o755)
+            for p in files:
+                zip_add(zf, f"sources/{p.name}", p.read_bytes())
+            zip_add(zf, "documentation/index.html", doc.encode("utf-8"))
+        shutil.move(str(tmp_fmu), str(fmu_path))
+    stamp.write_text(digest + "\n")
+    return fmu_path
+
+
+def _write_committed_description(path: Path, xml: str) -> None:
+    """Keeps ``fmu_src/<Id>/modelDescription.xml`` equal to the generated XML."""
+    try:
+        if not path.is_file() or path.read_text(encoding="utf-8") != xml:
+            path.write_text(xml, encoding="utf-8")
+    except OSError:
+        pass  # read-only source tree (installed package): the FMU still gets the XML
+
+
+def build_fmus(out_dir: str | os.PathLike = "build/fmus", ids: list[str] | None = None, force: bool = False,
+               update_sources: bool = True) -> dict[str, Path]:
+    """Builds the FMUs ``<out_dir>/<Id>.fmu`` of every model in ``fmu_src`` (or of ``ids``).
+
+    Parameters
+    ----------
+    out_dir : path
+        Output folder, created if needed.
+    ids : list of str, optional
+        Model identifiers; default every ``fmu_src/<Id>/model.c``.
+    force : bool
+        Rebuild even FMUs whose inputs did not change.
+    update_sources : bool
+        Also write the generated ``modelDescription.xml`` to ``fmu_src/<Id>/``.
+
+    Returns
+    -------
+    dict
+        Model identifier -> path of its ``.fmu``.
+
+    Raises
+    ------
+    RuntimeError
+        With the compiler's output when compilation fails, or for an unknown model.
+    """
+    src = fmu_src_dir()
+    ids = model_ids(src) if ids is None else list(ids)
+    if not ids:
+        raise RuntimeError(f"no models found in {src} (expected {src}/<Id>/model.c)")
+    return {i: build_fmu(i, out_dir, force=force, update_sources=update_sources, src=src) for i in ids}
