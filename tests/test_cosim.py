@@ -9,6 +9,7 @@ from scipy.linalg import expm
 
 from aspifmu import cosim
 from aspifmu.cosim import FMUError, System, open_instances, simulate
+from aspifmu.cosim.ordering import order_nodes
 
 P0, TAU = 0.8, 0.05
 LINEAR = {"nPlay": 0, "nShift": 0, "g1": 0.0, "g2": 0.0, "p0": P0, "tau": TAU}
@@ -286,16 +287,16 @@ def test_progress_bar_runs(fmus, capsys):
 def test_order_rule_cuts_the_cheapest_connections():
     key = {n: (1, i) for i, n in enumerate("abcd")}
     # a -> b is a continuous plant output (cheap to read late), b -> a a held command
-    assert cosim._order(list("ab"), key, {("a", "b"): 1, ("b", "a"): 10}) == ["b", "a"]
-    assert cosim._order(list("ab"), key, {("a", "b"): 10, ("b", "a"): 1}) == ["a", "b"]
+    assert order_nodes(list("ab"), key, {("a", "b"): 1, ("b", "a"): 10}) == ["b", "a"]
+    assert order_nodes(list("ab"), key, {("a", "b"): 10, ("b", "a"): 1}) == ["a", "b"]
     # equal costs: the externally fed instance first, else the order of add()
-    assert cosim._order(list("ab"), key, {("a", "b"): 1, ("b", "a"): 1}) == ["a", "b"]
+    assert order_nodes(list("ab"), key, {("a", "b"): 1, ("b", "a"): 1}) == ["a", "b"]
     fed = dict(key, b=(0, 1))
-    assert cosim._order(list("ab"), fed, {("a", "b"): 1, ("b", "a"): 1}) == ["b", "a"]
+    assert order_nodes(list("ab"), fed, {("a", "b"): 1, ("b", "a"): 1}) == ["b", "a"]
     # a chain into and out of a loop keeps the chain's direction; inside the loop the
     # direct-feedthrough connection c -> b is kept and the cheap b -> c is cut
     cost = {("d", "b"): 1, ("b", "c"): 1, ("c", "b"): 100, ("c", "a"): 1}
-    assert cosim._order(list("abcd"), key, cost) == ["d", "c", "b", "a"]
+    assert order_nodes(list("abcd"), key, cost) == ["d", "c", "b", "a"]
 
 
 def test_fmu_warnings_reach_the_user(fmus):

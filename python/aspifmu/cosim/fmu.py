@@ -1,0 +1,291 @@
+"""The adapter to FMU files and binaries: the only module of the master that touches fmpy or
+calls fmi2 functions.
+
+``ExtractedFMU`` is one FMU file, read and extracted once (shared by all instances of it);
+``Instance`` is one live FMU instance with the raw fmi2 functions of its binary; ``IOBatch``
+moves a batch of same-typed variables of one instance in one fmi2Set/Get call.
+"""
+
+from __future__ import annotations
+
+import collections
+import ctypes
+import difflib
+import os
+import tempfile
+from ctypes import POINTER, byref, c_double, c_int, c_uint
+
+import numpy as np
+
+__all__ = ["FMUError", "open_instances", "ExtractedFMU", "Instance", "IOBatch", "vtype",
+           "STATUS", "OK", "WARNING", "DISCARD", "ERROR", "FATAL"]
+
+STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
+OK, WARNING, DISCARD, ERROR, FATAL = 0, 1, 2, 3, 4
+
+# ids of the instances currently instantiated and not yet freed (for leak checks)
+_OPEN: set = set()
+
+
+def open_instances() -> int:
+    """Number of FMU instances created by this package and not yet freed."""
+    return len(_OPEN)
+
+
+class FMUError(RuntimeError):
+    """An FMU call failed. Attributes: instance, function, status, time, log (list of str)."""
+
+    def __init__(self, instance, function, status, time=None, log=(), hint=""):
+        self.instance = instance
+        self.function = function
+        self.status = status
+        self.time = time
+        self.log = list(log)
+        label = STATUS[status] if 0 <= status < len(STATUS) else f"illegal status {status}"
+        where = f" at t = {time:.12g}" if time is not None else ""
+        msg = f"instance '{instance}': {function}{where} returned fmi2{label}"
+        if hint:
+            msg += f" ({hint})"
+        if self.log:
+            msg += "\nFMU log (last messages):\n  " + "\n  ".join(self.log[-10:])
+        else:
+            msg += "; the FMU logged nothing"
+        super().__init__(msg)
+
+
+def vtype(v):
+    """The fmi2 type a variable is moved with (Enumerations travel as Integer)."""
+    return "Integer" if v.type == "Enumeration" else v.type
+
+
+class ExtractedFMU:
+    """One FMU file, its model description read and its archive extracted under
+    ``unzip_root`` (shared by all instances of the same file)."""
+
+    def __init__(self, path, unzip_root):
+        import fmpy
+        from fmpy import extract, read_model_description
+
+        self.path = os.path.abspath(os.fspath(path))
+        if not os.path.isfile(self.path):
+            raise ValueError(f"FMU file not found: {self.path}")
+        try:
+            md = read_model_description(self.path)
+        except Exception as exc:  # zipfile, XML and fmpy's validation errors
+            raise ValueError(f"{self.path}: not an FMU, or its modelDescription.xml cannot be "
+                             f"read ({type(exc).__name__}: {exc})") from None
+        if md.fmiVersion != "2.0":
+            raise ValueError(f"{self.path}: FMI {md.fmiVersion} is not supported (FMI 2.0 only)")
+        if md.coSimulation is None:
+            raise ValueError(f"{self.path}: not a co-simulation FMU")
+        self.md = md
+        self.identifier = md.coSimulation.modelIdentifier
+        self.can_rollback = bool(md.coSimulation.canGetAndSetFMUstate)
+        self.only_once = bool(md.coSimulation.canBeInstantiatedOnlyOncePerProcess)
+        self.unzip_dir = extract(self.path, unzipdir=tempfile.mkdtemp(dir=unzip_root))
+        binary = os.path.join(self.unzip_dir, "binaries", fmpy.platform,
+                              self.identifier + fmpy.sharedLibraryExtension)
+        if not os.path.isfile(binary):
+            raise ValueError(f"{self.path}: no binary for this platform (expected "
+                             f"binaries/{fmpy.platform}/{self.identifier}"
+                             f"{fmpy.sharedLibraryExtension}); rebuild it here, e.g. with "
+                             "'fmpy compile' when it carries its sources")
+        self.variables = {v.name: v for v in md.modelVariables}
+        # outputs without direct feedthrough: ModelStructure dependencies list no input
+        inputs = {id(v) for v in md.modelVariables if v.causality == "input"}
+        self.no_feedthrough = set()
+        for u in md.outputs:
+            if u.dependencies is not None and not any(id(d) in inputs for d in u.dependencies):
+                self.no_feedthrough.add(u.variable.name)
+
+    def cut_cost(self, output):
+        """Price of reading this output one communication step late (see
+        ``aspifmu.cosim.ordering``): 1 for a continuous output without direct feedthrough (a
+        sample of a state, e.g. a plant's measured x), 10 for a discrete one (a command held
+        over the next step), 100 with direct feedthrough (an algebraic loop is broken)."""
+        if output not in self.no_feedthrough:
+            return 100
+        return 1 if self.variables[output].variability == "continuous" else 10
+
+    def var(self, instance, name):
+        """The model variable ``name``; ValueError naming ``instance.name`` if unknown or of
+        an unsupported type."""
+        v = self.variables.get(name)
+        if v is None:
+            close = difflib.get_close_matches(name, list(self.variables), n=3)
+            hint = f"; did you mean {', '.join(repr(c) for c in close)}?" if close else ""
+            raise ValueError(
+                f"unknown variable '{instance}.{name}': {self.identifier} has no variable "
+                f"'{name}'{hint}")
+        if v.type not in ("Real", "Integer", "Boolean", "Enumeration"):
+            raise ValueError(f"'{instance}.{name}': {v.type} variables are not supported")
+        return v
+
+    def recordable_outputs(self):
+        """Names of the outputs a result records by default."""
+        return [v.name for v in self.md.modelVariables
+                if v.causality == "output" and vtype(v) in ("Real", "Integer", "Boolean")]
+
+
+class Instance:
+    """One live FMU instance: fmpy's FMU2Slave plus the raw C functions for the hot loop."""
+
+    def __init__(self, name, model, intercept=None, debug_logging=False):
+        from fmpy.fmi2 import (FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE,
+                               fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE)
+        from fmpy import calloc, free
+
+        self.name = name
+        self.model = model
+        self.log = collections.deque(maxlen=200)
+        self.initialized = False
+        self.last_status = OK
+        self.fmu = FMU2Slave(guid=model.md.guid, unzipDirectory=model.unzip_dir,
+                             modelIdentifier=model.identifier, instanceName=name)
+        self.component = None
+        f = self.fmu._functions
+        self.fns = f
+        self.doStep = f["fmi2DoStep"] if intercept is None else intercept(f["fmi2DoStep"])
+        self.setters = {"Real": f["fmi2SetReal"], "Integer": f["fmi2SetInteger"],
+                        "Boolean": f["fmi2SetBoolean"]}
+        self.getters = {"Real": f["fmi2GetReal"], "Integer": f["fmi2GetInteger"],
+                        "Boolean": f["fmi2GetBoolean"]}
+        log = self.log
+
+        def logger(env, instance_name, status, category, message):
+            label = STATUS[status] if 0 <= status < len(STATUS) else str(status)
+            cat = category.decode("utf-8", "replace") if category else ""
+            msg = message.decode("utf-8", "replace").replace("%%", "%") if message else ""
+            log.append(f"[{label}] {cat}: {msg}" if cat else f"[{label}] {msg}")
+
+        # One logger per instance, taking the message as the FMU passes it. (fmpy's
+        # addLoggerProxy, which would expand printf arguments passed as varargs, keeps a
+        # single process-wide target, so messages of several instances would mix; this
+        # project's FMUs pass formatted messages with '%' escaped as '%%'.)
+        cb = fmi2CallbackFunctions()
+        cb.logger = fmi2CallbackLoggerTYPE(logger)
+        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        self._callbacks = (cb, logger)
+        # by default log warnings and errors only: the categories the FMU declares whose
+        # name says so (debug_logging=True: every category)
+        cats = [c.name for c in model.md.logCategories
+                if "warn" in c.name.lower() or "error" in c.name.lower()]
+        try:
+            self.fmu.instantiate(callbacks=cb, loggingOn=bool(debug_logging or cats))
+        except Exception:
+            self.fmu.freeLibrary()
+            raise FMUError(name, "fmi2Instantiate", ERROR, log=self.log,
+                           hint="the FMU returned NULL") from None
+        self.component = self.fmu.component
+        _OPEN.add(id(self))
+        self.states = None
+        if cats and not debug_logging:
+            arr = (ctypes.c_char_p * len(cats))(*[c.encode() for c in cats])
+            self.fns["fmi2SetDebugLogging"](self.component, 1, len(cats), arr)
+
+    def warnings(self):
+        return [m for m in self.log if m.startswith("[Warning]")]
+
+    def check(self, function, status, t=None, hint=""):
+        self.last_status = status
+        if status > WARNING:
+            raise FMUError(self.name, function, status, t, self.log, hint)
+
+    def call(self, fname, *args, t=None):
+        """Call an fmi2 function by name (raw, status checked)."""
+        self.check(fname, self.fns[fname](self.component, *args), t)
+
+    def set_values(self, vtype, names, values, t=None):
+        """Set start values one by one, so that a refusal names its variable."""
+        ctype = c_double if vtype == "Real" else c_int
+        for name, value in zip(names, values):
+            vr = (c_uint * 1)(self.model.variables[name].valueReference)
+            status = self.setters[vtype](self.component, vr, 1, (ctype * 1)(ctype(value)))
+            if status > WARNING:
+                self.check(f"fmi2Set{vtype}({name} = {value!r})", status, t)
+
+    def setup(self, t0, tend):
+        """fmi2SetupExperiment (no tolerance, stop time defined) and enter initialisation."""
+        self.call("fmi2SetupExperiment", 0, c_double(0.0), c_double(t0), 1, c_double(tend),
+                  t=t0)
+        self.call("fmi2EnterInitializationMode", t=t0)
+        self.initialized = True
+
+    def exit_initialization(self, t0):
+        self.call("fmi2ExitInitializationMode", t=t0)
+
+    def allocate_states(self, count):
+        """Room for ``count`` saved FMU states (rollback levels)."""
+        from fmpy.fmi2 import fmi2FMUstate
+        self.states = [fmi2FMUstate() for _ in range(count)]
+
+    def save_state(self, level, t):
+        self.call("fmi2GetFMUstate", byref(self.states[level]), t=t)
+
+    def restore_state(self, level, t):
+        self.call("fmi2SetFMUstate", self.states[level], t=t)
+
+    def batch(self, direction, vtype, variables, slots):
+        """An IOBatch moving ``variables`` (all of fmi2 type ``vtype``) between this
+        instance and the value slots ``slots``; direction "set" or "get"."""
+        fns = self.setters if direction == "set" else self.getters
+        return IOBatch(fns[vtype], vtype, variables, slots)
+
+    def free(self):
+        """Terminate (when allowed) and free; never raises."""
+        if self.component is None:
+            return
+        try:
+            if self.states is not None:
+                for st in self.states:
+                    if st.value:
+                        self.fns["fmi2FreeFMUstate"](self.component, byref(st))
+            if self.initialized and self.last_status <= WARNING:
+                self.fns["fmi2Terminate"](self.component)
+        except Exception:  # pragma: no cover
+            pass
+        finally:
+            try:
+                self.fns["fmi2FreeInstance"](self.component)
+            finally:
+                self.component = None
+                _OPEN.discard(id(self))
+                try:
+                    self.fmu.freeLibrary()
+                except Exception:  # pragma: no cover
+                    pass
+
+
+class IOBatch:
+    """A batch of same-typed variables of one instance moved in one set/get call."""
+
+    __slots__ = ("fn", "vr", "n", "buf", "ptr", "slots", "names", "vtype")
+
+    def __init__(self, fn, vtype, vars_, slots):
+        self.fn = fn
+        self.vtype = vtype
+        self.names = [v.name for v in vars_]
+        self.n = len(vars_)
+        self.vr = (c_uint * self.n)(*[v.valueReference for v in vars_])
+        dtype = np.float64 if vtype == "Real" else np.int32
+        self.buf = np.zeros(self.n, dtype=dtype)
+        self.ptr = self.buf.ctypes.data_as(POINTER(c_double if vtype == "Real" else c_int))
+        self.slots = np.asarray(slots, dtype=np.intp)
+
+    def label(self, direction):
+        return f"fmi2{direction}{self.vtype}({', '.join(self.names)})"
+
+    def set(self, inst, vals, t):
+        """Send vals[slots] to the instance."""
+        self.buf[:] = vals[self.slots]
+        st = self.fn(inst.component, self.vr, self.n, self.ptr)
+        if st > WARNING:
+            inst.check(self.label("Set"), st, t)
+
+    def get(self, inst, vals, t):
+        """Read the variables into vals[slots]."""
+        st = self.fn(inst.component, self.vr, self.n, self.ptr)
+        if st > WARNING:
+            inst.check(self.label("Get"), st, t)
+        vals[self.slots] = self.buf
