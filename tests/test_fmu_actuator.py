@@ -92,7 +92,7 @@ def test_fmu_contents(act):
         xml = zf.read("modelDescription.xml").decode()
         doc = zf.read("documentation/index.html").decode()
     assert {"modelDescription.xml", f"binaries/linux64/{ACT}.so", "documentation/index.html",
-            "sources/fmi2_glue.c", "sources/model.c", "sources/model.h", "sources/sensor.c"} <= names
+            "sources/fmi2_glue_state.c", "sources/model.c", "sources/model.h", "sources/sensor.c"} <= names
     listed = {line.split('"')[1] for line in xml.splitlines() if "<File name=" in line}
     assert listed == {n[len("sources/"):] for n in names if n.startswith("sources/") and n.endswith(".c")}
     for word in ["Timing convention", "6.4 A", "sensorResolution", "noiseStd", "tau", "r[16]", "um/A"]:
@@ -326,7 +326,7 @@ def test_blob_layout_is_documented(unzipdir):
     s.free()
     assert blob[:8] == b"ASPIFMUS"
     version, state_version, _model_hash, payload = struct.unpack_from("<IIQQ", blob, 8)
-    assert (version, state_version) == (1, 1)
+    assert (version, state_version) == (2, 1)
     assert len(blob) == 32 + payload + 8
     assert struct.unpack_from("<Q", blob, 32 + payload)[0] == fnv1a(blob[:32 + payload])
 
@@ -365,7 +365,7 @@ def test_corrupted_truncated_and_foreign_blobs_are_refused(fmus, run_child):
             b = bytearray(b)
             b[-8:] = struct.pack("<Q", H.fnv1a(bytes(b[:-8])))
             return bytes(b)
-        b = bytearray(good); b[8] = 2; refused(resealed(b), expect="format version")
+        b = bytearray(good); b[8] = 7; refused(resealed(b), expect="format version")
         b = bytearray(good); b[12] = 9; refused(resealed(b), expect="state version")
         b = bytearray(good); b[16] ^= 1; refused(resealed(b), expect="another model")
         b = bytearray(good); struct.pack_into("<I", b, 32, 12345); refused(resealed(b), expect="inconsistent")

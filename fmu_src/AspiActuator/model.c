@@ -41,29 +41,23 @@ typedef struct {
     SensorRng rng;
 } ActuatorData;
 
-#define OFF(field) offsetof(ActuatorData, field)
-
-#define PAR(name, field, vr, start, unit, desc) \
-    {name, MV_REAL, vr, MV_PARAMETER, MV_FIXED, start, unit, desc, OFF(field)}
-#define IPAR(name, field, vr, start, desc) \
-    {name, MV_INTEGER, vr, MV_PARAMETER, MV_FIXED, start, "", desc, OFF(field)}
+#define MODEL_DATA ActuatorData
 /* Defaults: the identified actuator of the paper (MODEL.md section 2), tau = 0.1 s.
  * tests/test_fmu_actuator.py checks them against aspi_params_paper(). */
 static const ModelVariable variables[] = {
-    {"v", MV_REAL, 0, MV_INPUT, MV_CONTINUOUS, 0.0, "A", "coil current, held over each step", OFF(v)},
-    {"x", MV_REAL, 10, MV_OUTPUT, MV_CONTINUOUS, 0.0, "um",
-     "measured displacement at the communication point (after the sensor model)", OFF(x)},
-    {"u", MV_REAL, 11, MV_OUTPUT, MV_CONTINUOUS, 0.0, "um",
-     "hysteresis output Pi[v] held over the last step", OFF(u)},
+    REAL_INPUT("v", v, 0, 0.0, "A", "coil current, held over each step"),
+    REAL_OUTPUT("x", x, 10, "um", "measured displacement at the communication point (after the sensor model)"),
+    REAL_OUTPUT("u", u, 11, "um", "hysteresis output Pi[v] held over the last step"),
 
-    ASPI_MODEL_VARIABLES(ActuatorData, prm, ""),
+    ASPI_MODEL_VARIABLES(prm, ""),
 
-    PAR("tau", tau, 600, 0.1, "s", "time constant of the dynamics tau dx/dt = -x + u, > 0"),
-    PAR("x0", x0, 601, 0.0, "um", "initial displacement x(t0)"),
-    PAR("sensorResolution", sensorResolution, 602, 0.0, "um",
-        "quantisation step of the measured x (0 = ideal; the experiment's sensor: 0.03553)"),
-    PAR("noiseStd", noiseStd, 603, 0.0, "um", "standard deviation of the Gaussian sensor noise (0 = none)"),
-    IPAR("seed", seed, 3, 1.0, "seed of the sensor noise stream"),
+    REAL_PARAMETER("tau", tau, 600, 0.1, "s", "time constant of the dynamics tau dx/dt = -x + u, > 0"),
+    REAL_PARAMETER("x0", x0, 601, 0.0, "um", "initial displacement x(t0)"),
+    REAL_PARAMETER("sensorResolution", sensorResolution, 602, 0.0, "um",
+                   "quantisation step of the measured x (0 = ideal; the experiment's sensor: 0.03553)"),
+    REAL_PARAMETER("noiseStd", noiseStd, 603, 0.0, "um",
+                   "standard deviation of the Gaussian sensor noise (0 = none)"),
+    INTEGER_PARAMETER("seed", seed, 3, 1.0, "seed of the sensor noise stream"),
 };
 
 static void reset(void *data)
@@ -76,10 +70,9 @@ static void reset(void *data)
     d->u = 0.0;
 }
 
-static int initialize(void *data, double t0, char *msg, size_t msg_size)
+/* The parameters and the input as fmi2ExitInitializationMode requires them. */
+static int check_parameters(const ActuatorData *d, char *msg, size_t msg_size)
 {
-    ActuatorData *d = (ActuatorData *)data;
-    (void)t0;
     if (aspi_params_check(&d->prm, msg, msg_size) != 0) return MODEL_ERROR;
     if (!isfinite(d->tau) || d->tau <= 0.0) {
         snprintf(msg, msg_size, "tau = %g: the time constant must be finite and > 0", d->tau);
@@ -94,6 +87,14 @@ static int initialize(void *data, double t0, char *msg, size_t msg_size)
         snprintf(msg, msg_size, "v = %g: the input must be finite", d->v);
         return MODEL_ERROR;
     }
+    return MODEL_OK;
+}
+
+static int initialize(void *data, double t0, char *msg, size_t msg_size)
+{
+    ActuatorData *d = (ActuatorData *)data;
+    (void)t0;
+    if (check_parameters(d, msg, msg_size) != MODEL_OK) return MODEL_ERROR;
     aspi_memory_reset(&d->mem);
     sensor_rng_seed(&d->rng, d->seed);
     d->u = aspi_commit(&d->prm, &d->mem, d->v);
@@ -102,20 +103,20 @@ static int initialize(void *data, double t0, char *msg, size_t msg_size)
     return MODEL_OK;
 }
 
+static int validate_state(const void *data, double t0, char *msg, size_t msg_size)
+{
+    const ActuatorData *d = (const ActuatorData *)data;
+    (void)t0;
+    return check_parameters(d, msg, msg_size);
+}
+
 static int do_step(void *data, double t, double h, char *msg, size_t msg_size)
 {
     ActuatorData *d = (ActuatorData *)data;
     FirstOrderStep k;
     (void)t;
-    /* defensive: a deserialized state could carry counts outside the arrays */
-    if (d->prm.nPlay < 0 || d->prm.nPlay > ASPI_MAX_PLAY || d->prm.nShift < 0 || d->prm.nShift > ASPI_MAX_SHIFT) {
-        snprintf(msg, msg_size, "nPlay = %d, nShift = %d: out of capacity", d->prm.nPlay, d->prm.nShift);
-        return MODEL_ERROR;
-    }
-    if (!isfinite(d->v)) {
-        snprintf(msg, msg_size, "v = %g: the input must be finite", d->v);
-        return MODEL_ERROR;
-    }
+    (void)msg;
+    (void)msg_size;
     d->u = aspi_commit(&d->prm, &d->mem, d->v);
     k = first_order_coefficients(h, d->tau);
     d->x_true = first_order_step(k, d->x_true, d->u);
@@ -124,19 +125,21 @@ static int do_step(void *data, double t, double h, char *msg, size_t msg_size)
 }
 
 static const ModelInterface model = {
-    "AspiActuator",
-    "{b7d3c2a4-6e1f-4a58-9c0d-2f8e7a1b3c95}",
-    "Magnetostrictive actuator: asymmetric shifted Prandtl-Ishlinskii (ASPI) hysteresis followed by "
-    "first-order dynamics and a quantising, noisy displacement sensor (Li, Su, Chen 2014)",
-    sizeof(ActuatorData),
-    1,
-    variables,
-    sizeof variables / sizeof variables[0],
-    1e-3,
-    10.0,
-    reset,
-    initialize,
-    do_step,
+    .identifier = "AspiActuator",
+    .guid = "{b7d3c2a4-6e1f-4a58-9c0d-2f8e7a1b3c95}",
+    .description = "Magnetostrictive actuator: asymmetric shifted Prandtl-Ishlinskii (ASPI) hysteresis "
+                   "followed by first-order dynamics and a quantising, noisy displacement sensor "
+                   "(Li, Su, Chen 2014)",
+    .data_size = sizeof(ActuatorData),
+    .state_version = 1,
+    .variables = variables,
+    .n_variables = sizeof variables / sizeof variables[0],
+    .default_step = 1e-3,
+    .default_stop = 10.0,
+    .reset = reset,
+    .initialize = initialize,
+    .do_step = do_step,
+    .validate_state = validate_state,
 };
 
 const ModelInterface *aspifmu_model(void)

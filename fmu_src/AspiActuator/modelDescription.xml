@@ -11,7 +11,10 @@
     <SourceFiles>
       <File name="aspi_params.c"/>
       <File name="dynamics.c"/>
-      <File name="fmi2_glue.c"/>
+      <File name="fmi2_glue_cosim.c"/>
+      <File name="fmi2_glue_instance.c"/>
+      <File name="fmi2_glue_state.c"/>
+      <File name="fmi2_glue_variables.c"/>
       <File name="hysteresis.c"/>
       <File name="inverse.c"/>
       <File name="ppc.c"/>

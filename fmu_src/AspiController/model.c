@@ -39,62 +39,54 @@ typedef struct {
     double t0;          /* start time: rho is a function of t - t0 */
 } ControllerData;
 
-#define OFF(field) offsetof(ControllerData, field)
-
-#define PAR(name, field, vr, start, unit, desc) \
-    {name, MV_REAL, vr, MV_PARAMETER, MV_FIXED, start, unit, desc, OFF(field)}
-#define IN(name, field, vr, unit, desc) \
-    {name, MV_REAL, vr, MV_INPUT, MV_CONTINUOUS, 0.0, unit, desc, OFF(field)}
-#define OUT(name, field, vr, unit, desc) \
-    {name, MV_REAL, vr, MV_OUTPUT, MV_CONTINUOUS, 0.0, unit, desc, OFF(field)}
+#define MODEL_DATA ControllerData
 static const ModelVariable variables[] = {
-    IN("x", x, 0, "um", "measured displacement"),
-    IN("xd", xd, 1, "um", "reference displacement x_d"),
-    IN("dxd", dxd, 2, "um/s", "time derivative of the reference"),
+    REAL_INPUT("x", x, 0, 0.0, "um", "measured displacement"),
+    REAL_INPUT("xd", xd, 1, 0.0, "um", "reference displacement x_d"),
+    REAL_INPUT("dxd", dxd, 2, 0.0, "um/s", "time derivative of the reference"),
 
-    OUT("v", v, 10, "A", "current command to the actuator, held over the step"),
-    OUT("ud", ud, 11, "um", "desired hysteresis output u_d (= xd in mode 0)"),
-    OUT("e", e, 12, "um", "tracking error x - xd"),
-    OUT("rho", rho, 13, "um", "performance function rho(t)"),
-    OUT("funnelLow", funnelLow, 14, "um", "lower funnel bound Mlow rho(t)"),
-    OUT("funnelUp", funnelUp, 15, "um", "upper funnel bound Mup rho(t)"),
-    OUT("z1", z1, 16, "", "transformed error (of the clipped s outside the funnel)"),
-    OUT("zetaHat", zetaHat, 17, "s", "adaptive estimate zetaHat of 1/b_p used at this sample"),
-    OUT("aHat", aHat, 18, "1/s", "adaptive estimate aHat of the plant's a used at this sample"),
-    OUT("DHat", DHat, 19, "um/s", "adaptive disturbance bound DHat used at this sample"),
-    OUT("inverseResidual", inverseResidual, 20, "um",
+    REAL_OUTPUT("v", v, 10, "A", "current command to the actuator, held over the step"),
+    REAL_OUTPUT("ud", ud, 11, "um", "desired hysteresis output u_d (= xd in mode 0)"),
+    REAL_OUTPUT("e", e, 12, "um", "tracking error x - xd"),
+    REAL_OUTPUT("rho", rho, 13, "um", "performance function rho(t)"),
+    REAL_OUTPUT("funnelLow", funnelLow, 14, "um", "lower funnel bound Mlow rho(t)"),
+    REAL_OUTPUT("funnelUp", funnelUp, 15, "um", "upper funnel bound Mup rho(t)"),
+    REAL_OUTPUT("z1", z1, 16, "", "transformed error (of the clipped s outside the funnel)"),
+    REAL_OUTPUT("zetaHat", zetaHat, 17, "s", "adaptive estimate zetaHat of 1/b_p used at this sample"),
+    REAL_OUTPUT("aHat", aHat, 18, "1/s", "adaptive estimate aHat of the plant's a used at this sample"),
+    REAL_OUTPUT("DHat", DHat, 19, "um/s", "adaptive disturbance bound DHat used at this sample"),
+    REAL_OUTPUT("inverseResidual", inverseResidual, 20, "um",
         "Pi^_k(v) - u_d left by the inverse (0 when u_d is reachable in [vMin, vMax])"),
-    {"inFunnel", MV_BOOLEAN, 0, MV_OUTPUT, MV_DISCRETE, 1.0, "",
-     "false from the first sample at which the error reached or left the funnel", OFF(inFunnel)},
-    {"inverseEvaluations", MV_INTEGER, 10, MV_OUTPUT, MV_DISCRETE, 0.0, "",
-     "evaluations of Pi^_k the inverse used at this sample (at most 64)", OFF(inverseEvaluations)},
+    BOOLEAN_OUTPUT("inFunnel", inFunnel, 0, 1.0,
+                   "false from the first sample at which the error reached or left the funnel"),
+    INTEGER_OUTPUT("inverseEvaluations", inverseEvaluations, 10,
+                   "evaluations of Pi^_k the inverse used at this sample (at most 64)"),
 
-    {"mode", MV_INTEGER, 0, MV_PARAMETER, MV_FIXED, 1.0, "",
-     "0 = compensator only (v = Pi^-1[xd]), 1 = prescribed performance adaptive control",
-     OFF(mode)},
+    INTEGER_PARAMETER("mode", mode, 0, 1.0,
+                      "0 = compensator only (v = Pi^-1[xd]), 1 = prescribed performance adaptive control"),
 
     /* the estimated model Pi^, default: the identified actuator (MODEL.md section 2) */
-    ASPI_MODEL_VARIABLES(ControllerData, est, "estimated model: "),
+    ASPI_MODEL_VARIABLES(est, "estimated model: "),
 
     /* the controller (MODEL.md section 8; the paper's experiment values) */
-    PAR("vMin", ppc.vMin, 600, -6.0, "A", "lower current limit of the inverse"),
-    PAR("vMax", ppc.vMax, 601, 6.0, "A", "upper current limit of the inverse"),
-    PAR("k1", ppc.k1, 602, 45.0, "1/s", "feedback gain k1"),
-    PAR("etaZeta", ppc.etaZeta, 603, 1.0, "", "adaptation gain eta_zeta of zetaHat"),
-    PAR("GammaA", ppc.GammaA, 604, 1.0, "1/s2", "adaptation gain Gamma_a of aHat"),
-    PAR("etaD", ppc.etaD, 605, 40.0, "um2/s2", "adaptation gain eta_D of DHat"),
-    PAR("rho0", ppc.rho0, 606, 1.0, "um", "performance function at t0: rho(t0)"),
-    PAR("rhoInf", ppc.rhoInf, 607, 0.07, "um", "steady-state performance function rho(inf) > 0"),
-    PAR("lambda", ppc.lambda, 608, 1.0, "1/s", "decay rate l of the performance function"),
-    PAR("Mlow", ppc.Mlow, 609, -10.0, "", "lower funnel factor (< 0): Mlow rho < e"),
-    PAR("Mup", ppc.Mup, 610, 10.0, "", "upper funnel factor (> 0): e < Mup rho"),
-    PAR("zeta0", ppc.zeta0, 611, 0.1, "s", "initial zetaHat (the paper's choice: tau)"),
-    PAR("a0", ppc.a0, 612, 0.0, "1/s", "initial aHat"),
-    PAR("D0", ppc.D0, 613, 0.0, "um/s", "initial DHat"),
-    PAR("zetaMin", ppc.zetaMin, 614, 0.01, "s", "projection: lower bound of zetaHat (> 0)"),
-    PAR("zetaMax", ppc.zetaMax, 615, 0.3, "s", "projection: upper bound of zetaHat"),
-    PAR("DMax", ppc.DMax, 616, 20.0, "um/s", "projection: upper bound of DHat"),
-    PAR("satWidth", ppc.satWidth, 617, 1.0, "",
+    REAL_PARAMETER("vMin", ppc.vMin, 600, -6.0, "A", "lower current limit of the inverse"),
+    REAL_PARAMETER("vMax", ppc.vMax, 601, 6.0, "A", "upper current limit of the inverse"),
+    REAL_PARAMETER("k1", ppc.k1, 602, 45.0, "1/s", "feedback gain k1"),
+    REAL_PARAMETER("etaZeta", ppc.etaZeta, 603, 1.0, "", "adaptation gain eta_zeta of zetaHat"),
+    REAL_PARAMETER("GammaA", ppc.GammaA, 604, 1.0, "1/s2", "adaptation gain Gamma_a of aHat"),
+    REAL_PARAMETER("etaD", ppc.etaD, 605, 40.0, "um2/s2", "adaptation gain eta_D of DHat"),
+    REAL_PARAMETER("rho0", ppc.rho0, 606, 1.0, "um", "performance function at t0: rho(t0)"),
+    REAL_PARAMETER("rhoInf", ppc.rhoInf, 607, 0.07, "um", "steady-state performance function rho(inf) > 0"),
+    REAL_PARAMETER("lambda", ppc.lambda, 608, 1.0, "1/s", "decay rate l of the performance function"),
+    REAL_PARAMETER("Mlow", ppc.Mlow, 609, -10.0, "", "lower funnel factor (< 0): Mlow rho < e"),
+    REAL_PARAMETER("Mup", ppc.Mup, 610, 10.0, "", "upper funnel factor (> 0): e < Mup rho"),
+    REAL_PARAMETER("zeta0", ppc.zeta0, 611, 0.1, "s", "initial zetaHat (the paper's choice: tau)"),
+    REAL_PARAMETER("a0", ppc.a0, 612, 0.0, "1/s", "initial aHat"),
+    REAL_PARAMETER("D0", ppc.D0, 613, 0.0, "um/s", "initial DHat"),
+    REAL_PARAMETER("zetaMin", ppc.zetaMin, 614, 0.01, "s", "projection: lower bound of zetaHat (> 0)"),
+    REAL_PARAMETER("zetaMax", ppc.zetaMax, 615, 0.3, "s", "projection: upper bound of zetaHat"),
+    REAL_PARAMETER("DMax", ppc.DMax, 616, 20.0, "um/s", "projection: upper bound of DHat"),
+    REAL_PARAMETER("satWidth", ppc.satWidth, 617, 1.0, "",
         "boundary layer of the robust term: sat(z1 / satWidth) (the paper: 1)"),
 };
 
@@ -158,9 +150,9 @@ static int sample(ControllerData *d, double t, double h, int advance)
     return first_exit;
 }
 
-static int initialize(void *data, double t0, char *msg, size_t msg_size)
+/* The parameters and the inputs as fmi2ExitInitializationMode requires them. */
+static int check_parameters(const ControllerData *d, char *msg, size_t msg_size)
 {
-    ControllerData *d = (ControllerData *)data;
     if (aspi_params_check(&d->est, msg, msg_size) != 0)
         return MODEL_ERROR;
     if (ppc_params_check(&d->ppc, msg, msg_size) != 0)
@@ -170,12 +162,18 @@ static int initialize(void *data, double t0, char *msg, size_t msg_size)
                  d->mode);
         return MODEL_ERROR;
     }
+    return check_inputs(d, msg, msg_size);
+}
+
+static int initialize(void *data, double t0, char *msg, size_t msg_size)
+{
+    ControllerData *d = (ControllerData *)data;
+    if (check_parameters(d, msg, msg_size) != MODEL_OK)
+        return MODEL_ERROR;
     if (!isfinite(t0)) {
         snprintf(msg, msg_size, "startTime = %g: must be finite", t0);
         return MODEL_ERROR;
     }
-    if (check_inputs(d, msg, msg_size) != MODEL_OK)
-        return MODEL_ERROR;
     aspi_memory_reset(&d->mem);
     ppc_reset(&d->ppc, &d->st);
     d->t0 = t0;
@@ -183,23 +181,16 @@ static int initialize(void *data, double t0, char *msg, size_t msg_size)
     return MODEL_OK;
 }
 
+static int validate_state(const void *data, double t0, char *msg, size_t msg_size)
+{
+    const ControllerData *d = (const ControllerData *)data;
+    (void)t0;
+    return check_parameters(d, msg, msg_size);
+}
+
 static int do_step(void *data, double t, double h, char *msg, size_t msg_size)
 {
     ControllerData *d = (ControllerData *)data;
-    /* defensive: a deserialized state could carry counts outside the arrays */
-    if (d->est.nPlay < 0 || d->est.nPlay > ASPI_MAX_PLAY || d->est.nShift < 0 ||
-        d->est.nShift > ASPI_MAX_SHIFT || (d->mode != 0 && d->mode != 1)) {
-        snprintf(msg, msg_size, "nPlay = %d, nShift = %d, mode = %d: out of range", d->est.nPlay,
-                 d->est.nShift, d->mode);
-        return MODEL_ERROR;
-    }
-    if (check_inputs(d, msg, msg_size) != MODEL_OK)
-        return MODEL_ERROR;
-    if (!isfinite(t) || !isfinite(h) || h < 0.0) {
-        snprintf(msg, msg_size, "fmi2DoStep: currentCommunicationPoint = %g, "
-                 "communicationStepSize = %g: must be finite, step >= 0", t, h);
-        return MODEL_ERROR;
-    }
     if (sample(d, t, h, 1)) {
         snprintf(msg, msg_size,
                  "inFunnel: at t = %g the tracking error e = %g reached or left the funnel "
@@ -212,19 +203,21 @@ static int do_step(void *data, double t, double h, char *msg, size_t msg_size)
 }
 
 static const ModelInterface model = {
-    "AspiController",
-    "{5f0c6b7e-2d1a-4c8e-9a37-3c1e6d0b2a41}",
-    "Exact inverse compensator of an estimated asymmetric shifted Prandtl-Ishlinskii (ASPI) "
-    "hysteresis model with a prescribed performance adaptive controller (Li, Su, Chen 2014)",
-    sizeof(ControllerData),
-    1,
-    variables,
-    sizeof variables / sizeof variables[0],
-    1e-3,
-    45.0,
-    reset,
-    initialize,
-    do_step,
+    .identifier = "AspiController",
+    .guid = "{5f0c6b7e-2d1a-4c8e-9a37-3c1e6d0b2a41}",
+    .description = "Exact inverse compensator of an estimated asymmetric shifted Prandtl-Ishlinskii "
+                   "(ASPI) hysteresis model with a prescribed performance adaptive controller "
+                   "(Li, Su, Chen 2014)",
+    .data_size = sizeof(ControllerData),
+    .state_version = 1,
+    .variables = variables,
+    .n_variables = sizeof variables / sizeof variables[0],
+    .default_step = 1e-3,
+    .default_stop = 45.0,
+    .reset = reset,
+    .initialize = initialize,
+    .do_step = do_step,
+    .validate_state = validate_state,
 };
 
 const ModelInterface *aspifmu_model(void)

@@ -1,12 +1,13 @@
 /* model.h: the interface between one model (fmu_src/<ModelIdentifier>/model.c) and the
- * FMI 2.0 co-simulation glue (fmi2_glue.c), which is written once for all models.
+ * FMI 2.0 co-simulation glue (fmi2_glue_*.c), which is written once for all models. It is
+ * the only glue header a model includes.
  *
- * A model is a POD data struct (no pointers: the glue copies it to roll back a failed
- * step and serialises it into the FMU state blob) plus a static const table of its
- * variables. The table is the single source of truth: the glue uses it for
- * fmi2Get/Set and start values, and build.py generates modelDescription.xml from it
- * (read from the compiled binary through aspifmu_model()), so value references
- * cannot drift between the XML and the C code. */
+ * A model is a POD data struct (no pointers: the glue copies it into FMU states and
+ * serialises it into the state blob) plus a static const table of its variables. The
+ * table is the single source of truth: the glue uses it for fmi2Get/Set and start
+ * values, and the build generates modelDescription.xml from it (read from the compiled
+ * binary through aspifmu_model()), so value references cannot drift between the XML
+ * and the C code. */
 #ifndef ASPI_MODEL_H
 #define ASPI_MODEL_H
 
@@ -29,6 +30,23 @@ typedef struct {
                                     int for Integer and Boolean */
 } ModelVariable;
 
+/* Rows of a variable table. Before the table, the model defines MODEL_DATA as the name of
+ * its data struct: `#define MODEL_DATA ActuatorData`. */
+#define MODEL_ROW(name, type, vr, causality, variability, start, unit, desc, field) \
+    {name, type, vr, causality, variability, start, unit, desc, offsetof(MODEL_DATA, field)}
+#define REAL_PARAMETER(name, field, vr, start, unit, desc) \
+    MODEL_ROW(name, MV_REAL, vr, MV_PARAMETER, MV_FIXED, start, unit, desc, field)
+#define INTEGER_PARAMETER(name, field, vr, start, desc) \
+    MODEL_ROW(name, MV_INTEGER, vr, MV_PARAMETER, MV_FIXED, start, "", desc, field)
+#define REAL_INPUT(name, field, vr, start, unit, desc) \
+    MODEL_ROW(name, MV_REAL, vr, MV_INPUT, MV_CONTINUOUS, start, unit, desc, field)
+#define REAL_OUTPUT(name, field, vr, unit, desc) \
+    MODEL_ROW(name, MV_REAL, vr, MV_OUTPUT, MV_CONTINUOUS, 0.0, unit, desc, field)
+#define INTEGER_OUTPUT(name, field, vr, desc) \
+    MODEL_ROW(name, MV_INTEGER, vr, MV_OUTPUT, MV_DISCRETE, 0.0, "", desc, field)
+#define BOOLEAN_OUTPUT(name, field, vr, start, desc) \
+    MODEL_ROW(name, MV_BOOLEAN, vr, MV_OUTPUT, MV_DISCRETE, start, "", desc, field)
+
 /* Return codes of the model functions below. */
 enum { MODEL_OK = 0, MODEL_WARNING = 1, MODEL_ERROR = 2 };
 
@@ -47,15 +65,23 @@ typedef struct {
      * set internal (non-variable) state to its reset value. */
     void (*reset)(void *data);
     /* At fmi2ExitInitializationMode: validate the parameters and compute the initial
-     * state and outputs at time t0. On MODEL_ERROR, msg names the offending variable. */
+     * state and outputs at time t0. On MODEL_ERROR, msg names the variable to change and
+     * data may be changed (the glue restores it). */
     int (*initialize)(void *data, double t0, char *msg, size_t msg_size);
-    /* One communication step [t, t + h) with the inputs held. MODEL_WARNING: the step is
-     * done and msg is logged as a warning; MODEL_ERROR: the glue restores the data as
-     * before the call and returns fmi2Error with msg. */
+    /* One communication step [t, t + h) with the inputs held (the glue has checked that
+     * they are finite). MODEL_WARNING: the step is done and msg is logged as a warning.
+     * MODEL_ERROR: msg names the input to change, and data must be unchanged (a model
+     * checks before it changes anything; the glue keeps no rollback copy). */
     int (*do_step)(void *data, double t, double h, char *msg, size_t msg_size);
+    /* A model state about to be loaded from a serialized FMU state that was initialised
+     * (fmi2ExitInitializationMode had succeeded): MODEL_OK only when it is one the model
+     * could have reached from start time t0 (parameters valid as at initialisation, counts
+     * within capacity, internal state consistent, outputs finite); else MODEL_ERROR with
+     * msg naming the first field that is not. The invariants are listed in docs/fmu-state.md. */
+    int (*validate_state)(const void *data, double t0, char *msg, size_t msg_size);
 } ModelInterface;
 
-/* Each model.c defines exactly this function; the glue and build.py call it. */
+/* Each model.c defines exactly this function; the glue and the build call it. */
 const ModelInterface *aspifmu_model(void);
 
 #endif

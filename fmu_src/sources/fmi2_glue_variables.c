@@ -1,0 +1,237 @@
+/* fmi2_glue_variables.c: the model's variable table: its check at instantiation, the O(1)
+ * lookup, start values, and fmi2Get* / fmi2Set*. */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "fmi2_glue.h"
+
+const char *glue_type_name(ModelVarType t)
+{
+    return t == MV_REAL ? "Real" : (t == MV_INTEGER ? "Integer" : "Boolean");
+}
+
+static const ModelVariable *find_var(const Instance *inst, ModelVarType type, fmi2ValueReference vr)
+{
+    int k;
+    if (vr >= MAX_VR) return NULL;
+    k = inst->lookup->index[type][vr];
+    return k ? &inst->model->variables[k - 1] : NULL;
+}
+
+void glue_build_index(Instance *inst)
+{
+    const ModelInterface *m = inst->model;
+    Lookup *lk = inst->lookup;
+    size_t i;
+    memset(lk, 0, sizeof *lk);
+    for (i = 0; i < m->n_variables; i++) {
+        const ModelVariable *v = &m->variables[i];
+        lk->index[v->type][v->vr] = (short)(i + 1);
+        if (v->type == MV_REAL && v->causality == MV_INPUT)
+            lk->real_inputs[lk->n_real_inputs++] = (unsigned short)i;
+        if (v->type == MV_REAL && v->causality == MV_OUTPUT)
+            lk->real_outputs[lk->n_real_outputs++] = (unsigned short)i;
+    }
+}
+
+double *glue_real_at(void *data, const ModelVariable *v) { return (double *)((char *)data + v->offset); }
+static int *int_at(void *data, const ModelVariable *v) { return (int *)((char *)data + v->offset); }
+
+const ModelVariable *glue_nonfinite_output(const Instance *inst, const void *data)
+{
+    size_t i;
+    for (i = 0; i < inst->lookup->n_real_outputs; i++) {
+        const ModelVariable *v = &inst->model->variables[inst->lookup->real_outputs[i]];
+        if (!isfinite(*glue_real_at((void *)data, v))) return v;
+    }
+    return NULL;
+}
+
+void glue_write_start_values(Instance *inst)
+{
+    const ModelInterface *m = inst->model;
+    size_t i;
+    memset(inst->data, 0, m->data_size);
+    for (i = 0; i < m->n_variables; i++) {
+        const ModelVariable *v = &m->variables[i];
+        if (v->type == MV_REAL) *glue_real_at(inst->data, v) = v->start;
+        else if (v->type == MV_INTEGER) *int_at(inst->data, v) = (int)v->start;
+        else *int_at(inst->data, v) = v->start != 0.0;
+    }
+    m->reset(inst->data);
+}
+
+const char *glue_check_table(const ModelInterface *m, char *buf, size_t n)
+{
+    size_t i, j, n_in = 0, n_out = 0;
+    if (!m->variables || m->n_variables == 0) return "the model has no variables";
+    if (m->n_variables > 30000) return "more than 30000 variables";
+    for (i = 0; i < m->n_variables; i++) {
+        const ModelVariable *v = &m->variables[i];
+        size_t size = v->type == MV_REAL ? sizeof(double) : sizeof(int);
+        if ((unsigned)v->type > MV_BOOLEAN || v->vr >= MAX_VR) {
+            snprintf(buf, n, "variable %s: unknown type or value reference >= %d", v->name ? v->name : "?", MAX_VR);
+            return buf;
+        }
+        if (v->type == MV_REAL && v->causality == MV_INPUT) ++n_in;
+        if (v->type == MV_REAL && v->causality == MV_OUTPUT) ++n_out;
+        if (n_in > MAX_IO || n_out > MAX_IO) {
+            snprintf(buf, n, "more than %d Real inputs or outputs", MAX_IO);
+            return buf;
+        }
+        if (!v->name || v->offset + size > m->data_size) {
+            snprintf(buf, n, "variable %zu: no name or offset outside the model data", i);
+            return buf;
+        }
+        for (j = 0; j < i; j++) {
+            const ModelVariable *w = &m->variables[j];
+            if ((w->type == v->type && w->vr == v->vr) || strcmp(w->name, v->name) == 0) {
+                snprintf(buf, n, "variables %s and %s share a name or a %s value reference",
+                         w->name, v->name, glue_type_name(v->type));
+                return buf;
+            }
+        }
+    }
+    return NULL;
+}
+
+/* The data a get of these variables reads: in InitializationMode, when an output or
+ * local is requested, the model's initialize evaluates them on the scratch copy, so that
+ * calculated initial values are available. */
+static const void *data_for_get(Instance *inst, const char *fn, ModelVarType type,
+                                const fmi2ValueReference vr[], size_t nvr, int *ok)
+{
+    size_t i;
+    int calculated = 0;
+    *ok = 1;
+    if (inst->g.state != ST_INIT_MODE) return inst->data;
+    for (i = 0; i < nvr; i++) {
+        const ModelVariable *v = find_var(inst, type, vr[i]);
+        if (v->causality == MV_OUTPUT || v->causality == MV_LOCAL) calculated = 1;
+    }
+    if (!calculated) return inst->data;
+    memcpy(inst->scratch, inst->data, inst->model->data_size);
+    inst->msg[0] = '\0';
+    if (inst->model->initialize(inst->scratch, inst->g.start_time, inst->msg, sizeof inst->msg) == MODEL_ERROR) {
+        glue_fail(inst, fn, "cannot compute initial values: %s", inst->msg);
+        *ok = 0;
+    } else {
+        const ModelVariable *bad = glue_nonfinite_output(inst, inst->scratch);
+        if (bad) {
+            glue_fail(inst, fn, "cannot compute initial values: output %s (vr %u) would be %g "
+                      "(check the start values of the inputs and parameters)", bad->name, bad->vr,
+                      *glue_real_at(inst->scratch, bad));
+            *ok = 0;
+        }
+    }
+    return inst->scratch;
+}
+
+static fmi2Status get_values(Instance *inst, const char *fn, ModelVarType type,
+                             const fmi2ValueReference vr[], size_t nvr, void *value)
+{
+    const void *data;
+    size_t i;
+    int ok;
+    if (nvr == 0) return fmi2OK;
+    if (!vr || !value) return glue_fail(inst, fn, "vr or value array is NULL (nvr = %zu)", nvr);
+    for (i = 0; i < nvr; i++)
+        if (!find_var(inst, type, vr[i]))
+            return glue_fail(inst, fn, "unknown value reference %u (no %s variable has it)", vr[i],
+                             glue_type_name(type));
+    data = data_for_get(inst, fn, type, vr, nvr, &ok);
+    if (!ok) return fmi2Error;
+    for (i = 0; i < nvr; i++) {
+        const ModelVariable *v = find_var(inst, type, vr[i]);
+        if (type == MV_REAL) ((fmi2Real *)value)[i] = *glue_real_at((void *)data, v);
+        else if (type == MV_INTEGER) ((fmi2Integer *)value)[i] = *int_at((void *)data, v);
+        else ((fmi2Boolean *)value)[i] = *int_at((void *)data, v) ? fmi2True : fmi2False;
+    }
+    return fmi2OK;
+}
+
+static fmi2Status set_values(Instance *inst, const char *fn, ModelVarType type,
+                             const fmi2ValueReference vr[], size_t nvr, const void *value)
+{
+    size_t i;
+    if (nvr == 0) return fmi2OK;
+    if (!vr || !value) return glue_fail(inst, fn, "vr or value array is NULL (nvr = %zu)", nvr);
+    /* check everything first, so that a refused call changes nothing */
+    for (i = 0; i < nvr; i++) {
+        const ModelVariable *v = find_var(inst, type, vr[i]);
+        if (!v)
+            return glue_fail(inst, fn, "unknown value reference %u (no %s variable has it)", vr[i],
+                             glue_type_name(type));
+        if (v->causality == MV_OUTPUT || v->causality == MV_LOCAL)
+            return glue_fail(inst, fn, "variable %s (vr %u) is %s and cannot be set", v->name, v->vr,
+                             v->causality == MV_OUTPUT ? "an output" : "a local variable");
+        if (v->causality == MV_PARAMETER && v->variability == MV_FIXED && inst->g.state == ST_STEP_COMPLETE)
+            return glue_fail(inst, fn, "variable %s (vr %u) is a fixed parameter and cannot be set after "
+                             "initialization", v->name, v->vr);
+    }
+    for (i = 0; i < nvr; i++) {
+        const ModelVariable *v = find_var(inst, type, vr[i]);
+        if (type == MV_REAL) *glue_real_at(inst->data, v) = ((const fmi2Real *)value)[i];
+        else if (type == MV_INTEGER) *int_at(inst->data, v) = ((const fmi2Integer *)value)[i];
+        else *int_at(inst->data, v) = ((const fmi2Boolean *)value)[i] != fmi2False;
+    }
+    return fmi2OK;
+}
+
+/* The model has no String variables: any value reference is unknown. */
+static fmi2Status no_strings(Instance *inst, const char *fn, const fmi2ValueReference vr[], size_t nvr)
+{
+    if (nvr == 0) return fmi2OK;
+    return glue_fail(inst, fn, "unknown value reference %u (the model has no String variables)", vr ? vr[0] : 0u);
+}
+
+fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[])
+{
+    ENTER(fmi2GetReal);
+    return get_values(inst, __func__, MV_REAL, vr, nvr, value);
+}
+
+fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Integer value[])
+{
+    ENTER(fmi2GetInteger);
+    return get_values(inst, __func__, MV_INTEGER, vr, nvr, value);
+}
+
+fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Boolean value[])
+{
+    ENTER(fmi2GetBoolean);
+    return get_values(inst, __func__, MV_BOOLEAN, vr, nvr, value);
+}
+
+fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2String value[])
+{
+    ENTER(fmi2GetString);
+    (void)value;
+    return no_strings(inst, __func__, vr, nvr);
+}
+
+fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[])
+{
+    ENTER(fmi2SetReal);
+    return set_values(inst, __func__, MV_REAL, vr, nvr, value);
+}
+
+fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Integer value[])
+{
+    ENTER(fmi2SetInteger);
+    return set_values(inst, __func__, MV_INTEGER, vr, nvr, value);
+}
+
+fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Boolean value[])
+{
+    ENTER(fmi2SetBoolean);
+    return set_values(inst, __func__, MV_BOOLEAN, vr, nvr, value);
+}
+
+fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2String value[])
+{
+    ENTER(fmi2SetString);
+    (void)value;
+    return no_strings(inst, __func__, vr, nvr);
+}
