@@ -29,7 +29,8 @@ def test_reproduce_writes_the_report(fmu_dir, tmp_path):
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert "Every claim holds" in proc.stdout
     report = (out / "report.md").read_text()
-    assert "| experiment | paper | quantity | paper's value | this run |" in report
+    assert ("| experiment | paper | quantity | paper (same conditions) | paper (hardware) "
+            "| this run |") in report
     assert "every claim holds" in report
     for claim in ("model error", "peak hysteresis gap, B0 = 8 A", "exact model, B1 = 10 um",
                   "error stays in the funnel", "max \\|e\\| over 40-45 s"):
@@ -90,16 +91,18 @@ def test_usage_errors_exit_2(fmu_dir, tmp_path, capsys):
 
 def test_reproduce_exit_status_1_when_a_claim_fails(fmu_dir, tmp_path, monkeypatch, capsys):
     from aspifmu import experiments
-    from aspifmu.experiments import ExperimentResult, Row
+    from aspifmu.experiments import Claim, ExperimentResult, Kind, Run
 
     data = np.zeros(3, dtype=[("time", float), ("y", float)])
-    fake = [ExperimentResult("fake", "A claim that fails", [
-        Row("fake", "y", "0", "1", False), Row("fake", "z", "0", "0", True)], {"run": data})]
+    fake = [ExperimentResult(name="fake", title="A claim that fails", claims=[
+        Claim("y", "0", "1", Kind.PAPER, False), Claim("z", "0", "0", Kind.PAPER, True)],
+        runs=[Run("run", "run", {}, data)])]
     monkeypatch.setattr(experiments, "run_all", lambda fmus, progress=None: fake)
-    assert main(["reproduce", "--out", str(tmp_path), "--fmu-dir", fmu_dir]) == 1
+    assert main(["reproduce", "--out", str(tmp_path), "--fmu-dir", fmu_dir,
+                 "--format", "svg"]) == 1
     assert "SOME CLAIMS DO NOT HOLD" in capsys.readouterr().out
     report = (tmp_path / "report.md").read_text()
-    assert "| fake |  | y | 0 | 1 |  | NO |" in report
+    assert "| fake |  | y | 0 |  | 1 |  | NO |" in report
     assert read_csv(tmp_path / "fake_run.csv").shape == (3,)
 
 

@@ -54,6 +54,7 @@ def run(args):
     from .. import AspiParameters
     from ..cosim import write_csv
     from ..experiments.closed_loop import closed_loop
+    from ..experiments.compensation import compensation_error
 
     fmus = build_or_reuse_fmus(args.fmu_dir)
     model = AspiParameters.load(args.model) if args.model else None
@@ -69,15 +70,11 @@ def run(args):
     write_csv(res, args.out)
     window = min(5.0, args.stop_time)
     late = track["time"] >= args.stop_time - window - 0.5 * args.step
-    # Row k+1 of the controller holds sample t_k's u_d and v. Gauss-Seidel (controller
-    # first): the plant holds that v over [t_k, t_k+1), so its u = Pi[v] is in row k+1 too;
-    # Jacobi: the plant holds the previous sample's v, so the matching u is one row later.
-    lag = 1 if args.algorithm == "jacobi" else 0
-    u, ud = res["plant.u"][1 + lag:], res["controller.ud"][1:len(res) - lag]
+    residual = np.max(np.abs(compensation_error(res, args.algorithm)))
     print(f"mode {args.mode}, {args.algorithm}, {len(res) - 1} steps of {args.step:g} s: "
           f"max |x - xd| {np.max(np.abs(track['e'])):.4g} um "
           f"(last {window:g} s: {np.max(np.abs(track['e'][late])):.4g} um), "
-          f"max |u - ud| {np.max(np.abs(u - ud)):.3g} um, "
+          f"max |u - ud| {residual:.3g} um, "
           f"max |v| {np.max(np.abs(track['v'])):.3g} A, "
           f"in funnel: {'yes' if np.all(track['inFunnel']) else 'no'}")
     print(f"result written to {args.out}")

@@ -1,54 +1,13 @@
-"""Shared pieces of the experiments: report rows, results, FMU lookup."""
+"""Shared pieces of the experiments: FMU lookup, start values, systems."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from typing import Any, Dict, List, Optional
-
-import numpy as np
-
 from ..cosim import System
+
+__all__ = ["ACTUATOR", "CONTROLLER", "fmu_path", "actuator_start", "open_system"]
 
 ACTUATOR = "AspiActuator"
 CONTROLLER = "AspiController"
-
-# the paper's figures each experiment is held against (Li, Su, Chen 2014)
-PAPER_FIGURES = {
-    "identification": "Figs 10-11",
-    "loops": "Figs 8-9",
-    "compensation": "Fig. 13",
-    "closed_loop": "Figs 14-16",
-}
-
-
-@dataclass
-class Row:
-    """One line of the report: a claim of the paper and what this run gives."""
-
-    experiment: str
-    quantity: str
-    paper: str
-    this_run: str
-    holds: Optional[bool]   # None: shown for comparison only, not a pass/fail claim
-    paper_figure: str = ""  # the paper's figure, e.g. "Fig. 9" (default: the experiment's)
-    figure: str = ""        # this run's PNG (aspifmu.report's file name; default: the first)
-
-    @property
-    def verdict(self) -> str:
-        return "-" if self.holds is None else ("yes" if self.holds else "NO")
-
-
-@dataclass
-class ExperimentResult:
-    name: str                      # module name, e.g. "closed_loop"
-    title: str
-    rows: List[Row]
-    data: Dict[str, np.ndarray]    # label -> structured array (cosim result or derived)
-    extra: Dict[str, Any] = field(default_factory=dict)
-
-    @property
-    def holds(self) -> bool:
-        return all(r.holds is not False for r in self.rows)
 
 
 def fmu_path(fmus, identifier):
@@ -76,4 +35,3 @@ def open_system(fmus, instances):
     for name, ident, start in instances:
         system.add(name, fmu_path(fmus, ident), start_values=start)
     return system
-

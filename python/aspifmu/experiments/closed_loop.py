@@ -4,7 +4,9 @@ AspiController (mode 1) and AspiActuator in a loop: ``plant.x -> controller.x``,
 ``controller.v -> plant.v``; xd = 5 sin t, dxd = 5 cos t, x(0) = 1.8 um, tau = 0.1 s, 45 s,
 step 1e-3 s, Gauss-Seidel with the controller first (the order rule of aspifmu.cosim: the
 instance fed with the reference goes first when cutting either connection costs the same),
-the paper's gains and funnel (the FMU's defaults).
+the paper's gains and funnel (the FMU's defaults). The paper's Figs 14-16 are measured on
+its hardware (unmodelled dynamics, a real sensor); its ~0.45 um and ~3 A are shown for
+reference only, the funnel is the paper's design guarantee and is held.
 
 Variants: "exact model" (the controller's model is the actuator's, ideal sensor) and
 "identified model + sensor" (the identification experiment's model in the controller, the
@@ -20,10 +22,16 @@ from __future__ import annotations
 
 import numpy as np
 
+from dataclasses import dataclass
+
 from .. import start_values
 from ..cosim import simulate
-from ._common import ACTUATOR, CONTROLLER, ExperimentResult, Row, actuator_start, open_system
-from .identification import SENSOR_RESOLUTION
+from ._common import ACTUATOR, CONTROLLER, actuator_start, open_system
+from ._plot import legend_outside, subplots, ylim_including
+from .identification import NOISE_STD, SENSOR_RESOLUTION
+from .result import Claim, ExperimentResult, Figure, Kind, Run, doc_body
+
+__all__ = ["run", "closed_loop", "assess", "ClosedLoopResult"]
 
 NAME = "closed_loop"
 PAPER_STEADY_ERROR = 0.45  # um, over the last seconds
@@ -76,8 +84,23 @@ def closed_loop(fmus, stop_time=45.0, step=1e-3, tau=0.1, x0=1.8, model=None,
     return res, track
 
 
+@dataclass(kw_only=True)
+class ClosedLoopResult(ExperimentResult):
+    """timing_mismatch: variant -> max |e - e_controller| (um), the end-to-end timing
+    check (the controller saw x(t_k) and x_d(t_k))."""
+
+    timing_mismatch: dict
+
+    def tracking(self, variant):
+        """The tracking array of a variant ("exact" or "identified")."""
+        return self.run(f"{variant}_tracking").result
+
+
+VARIANTS = {"exact": "exact model", "identified": "identified model + sensor"}
+
+
 def assess(track, label, steady_from=40.0):
-    """Report rows for one closed-loop run."""
+    """Claims for one closed-loop run."""
     inside = bool(np.all(track["inFunnel"]) and np.all(track["e"] > track["funnelLow"])
                   and np.all(track["e"] < track["funnelUp"]))
     late = track["time"] >= steady_from
@@ -88,36 +111,116 @@ def assess(track, label, steady_from=40.0):
     margin = float(np.min(np.minimum(track["e"] - track["funnelLow"],
                                      track["funnelUp"] - track["e"])))
     return [
-        Row(NAME, f"error stays in the funnel ({label})", "Mlow rho < e < Mup rho",
-            f"{'yes' if inside else 'no'} (smallest margin {margin:.3g} um)", inside, "Fig. 14",
-            "closed_loop_error.png"),
-        Row(NAME, f"max |e| over {steady_from:g}-{stop:g} s ({label})",
-            f"~{PAPER_STEADY_ERROR} um", f"{e_late:.3f} um", bool(e_late <= PAPER_STEADY_ERROR),
-            "Fig. 14", "closed_loop_error.png"),
-        Row(NAME, f"current |v| ({label})", "~3 A (limit 6 A)",
-            f"max {v_max:.2f} A, after 5 s {v_steady:.2f} A", bool(v_max <= V_LIMIT), "Fig. 16",
-            "closed_loop_current.png"),
+        Claim(f"error stays in the funnel ({label})", "Mlow rho < e < Mup rho (by design)",
+              f"{'yes' if inside else 'no'} (smallest margin {margin:.3g} um)", Kind.PAPER,
+              inside, "Fig. 14", "closed_loop_error"),
+        Claim(f"max |e| over {steady_from:g}-{stop:g} s ({label})",
+              f"~{PAPER_STEADY_ERROR} um", f"{e_late:.3f} um", Kind.HARDWARE, None,
+              "Fig. 14", "closed_loop_error"),
+        Claim(f"current |v| ({label})", f"~3 A (limit {V_LIMIT:g} A)",
+              f"max {v_max:.2f} A, after 5 s {v_steady:.2f} A", Kind.HARDWARE, None,
+              "Fig. 16", "closed_loop_current"),
     ]
 
 
-def run(fmus, identified=None, stop_time=45.0, step=1e-3, progress=None):
+def run(fmus, *, identified=None, stop_time=45.0, step=1e-3, progress=None):
     """``identified``: AspiParameters for the second variant (skipped when None). The full
     45 s are needed for the steady-error claim over 40-45 s."""
-    rows, data, extra = [], {}, {}
-    variants = [("exact model", dict(model=None))]
+    runs, claims, mismatch = [], [], {}
+    variants = [("exact", dict(model=None))]
     if identified is not None:
-        variants.append(("identified model + sensor",
-                         dict(model=identified, resolution=SENSOR_RESOLUTION, noise=0.01)))
-    for label, kw in variants:
+        variants.append(("identified", dict(model=identified, resolution=SENSOR_RESOLUTION,
+                                            noise=NOISE_STD)))
+    for key, kw in variants:
         res, track = closed_loop(fmus, stop_time=stop_time, step=step, progress=progress, **kw)
-        key = "exact" if label == "exact model" else "identified"
-        data[f"{key}"] = res
-        data[f"{key}_tracking"] = track
-        extra[f"{key}_timing_mismatch"] = float(np.max(np.abs(track["e"]
-                                                              - track["e_controller"])))
-        rows += assess(track, label)
-    return ExperimentResult(NAME, "Closed-loop prescribed performance adaptive control", rows,
-                            data, extra)
+        runs += [Run(key, VARIANTS[key], {"variant": key, "series": "cosim"}, res),
+                 Run(f"{key}_tracking", VARIANTS[key], {"variant": key, "series": "tracking"},
+                     track)]
+        mismatch[key] = float(np.max(np.abs(track["e"] - track["e_controller"])))
+        claims += assess(track, VARIANTS[key])
+    result = ClosedLoopResult(
+        name=NAME, title="Closed-loop prescribed performance adaptive control",
+        paper_figures="Figs 14-16", description=doc_body(__doc__), runs=runs, claims=claims,
+        timing_mismatch=mismatch)
+    result.notes = ["Timing check: the controller's own error output equals x(t_k) - x_d(t_k) "
+                    "from the plant's row k to "
+                    + ", ".join(f"{v:.1e} um ({k})" for k, v in mismatch.items()) + "."]
+    keys = list(mismatch)
+    result.figures = [Figure("closed_loop_error", lambda: _draw_error(result, keys)),
+                      Figure("closed_loop_tracking", lambda: _draw_tracking(result, keys)),
+                      Figure("closed_loop_current", lambda: _draw_current(result, keys))]
+    return result
 
 
-__all__ = ["run", "closed_loop", "assess"]
+# the noisy identified-model trace is drawn below the smooth exact one (drawn last it
+# covered the exact trace completely)
+ZORDER = {"exact": 3, "identified": 2}
+
+
+def _draw_error(result, keys, steady_from=40.0):
+    fig, ax = subplots(len(keys), 2, figsize=(13, 3.6 * len(keys)), squeeze=False)
+    for i, k in enumerate(keys):
+        d = result.tracking(k)
+        for j, lo in enumerate((0.0, steady_from)):
+            m = d["time"] >= lo
+            a = ax[i, j]
+            a.plot(d["time"][m], d["e"][m], lw=0.7, label="error e = x - x_d")
+            a.plot(d["time"][m], d["funnelUp"][m], "r--", lw=0.8,
+                   label="funnel Mlow ρ(t),\nMup ρ(t)")
+            a.plot(d["time"][m], d["funnelLow"][m], "r--", lw=0.8)
+            if j == 0:
+                a.set_ylim(-2.5, 2.5)
+            else:
+                a.axhline(PAPER_STEADY_ERROR, color="g", ls=":", lw=1,
+                          label=f"paper's hardware\n±{PAPER_STEADY_ERROR} µm")
+                a.axhline(-PAPER_STEADY_ERROR, color="g", ls=":", lw=1)
+                ylim_including(a, d["e"][m], d["funnelUp"][m], d["funnelLow"][m],
+                               [PAPER_STEADY_ERROR, -PAPER_STEADY_ERROR])
+            a.set_xlabel("time t (s)")
+            a.set_ylabel("tracking error (µm)")
+            a.set_title(f"{VARIANTS[k]}: " + ("whole run" if j == 0 else
+                                              f"from {steady_from:g} s"))
+            legend_outside(a)
+    fig.suptitle("Tracking error inside the prescribed funnel (cf. paper Fig. 14)")
+    return fig
+
+
+def _draw_tracking(result, keys):
+    fig, ax = subplots(1, 2, figsize=(13, 4.5))
+    for k in keys:
+        d = result.tracking(k)
+        late = d["time"] >= 5.0
+        ax[0].plot(d["xd"][late], d["x"][late], lw=0.7, label=VARIANTS[k] + " (t ≥ 5 s)",
+                   zorder=ZORDER[k])
+        ax[1].plot(d["time"], d["x"], lw=0.7, label=f"x, {VARIANTS[k]}", zorder=ZORDER[k])
+    d = result.tracking(keys[0])
+    ax[1].plot(d["time"], d["xd"], "k--", lw=0.7, label="x_d = 5 sin t")
+    ax[0].set_xlabel("reference x_d (µm)")
+    ax[0].set_ylabel("displacement x (µm)")
+    ax[0].set_title("x against x_d (cf. paper Fig. 15)")
+    ax[1].set_xlim(0, 15)
+    ax[1].set_xlabel("time t (s)")
+    ax[1].set_ylabel("displacement (µm)")
+    ax[1].set_title("first 15 s")
+    for a in ax:
+        legend_outside(a)
+    return fig
+
+
+def _draw_current(result, keys):
+    fig, ax = subplots(figsize=(10, 4))
+    for k in keys:
+        d = result.tracking(k)
+        line, = ax.plot(d["time"], d["v"], lw=0.6, label=VARIANTS[k], zorder=ZORDER[k])
+        i = int(np.argmax(np.abs(d["v"])))
+        ax.plot(d["time"][i], d["v"][i], "o", ms=5, mfc="none", color=line.get_color(),
+                zorder=4, label=f"max |v| = {abs(d['v'][i]):.2f} A ({VARIANTS[k]})")
+    ax.axhline(3, color="g", ls=":", lw=1, label="paper's hardware ≈ ±3 A")
+    ax.axhline(-3, color="g", ls=":", lw=1)
+    ax.set_xlim(-0.02 * d["time"][-1], None)  # the t = 0 spike off the axis spine
+    ax.set_xlabel("time t (s)")
+    ax.set_ylabel("current v (A)")
+    ax.set_title("Control current (cf. paper Fig. 16); the t = 0 spike is the first "
+                 "command from x(0) = 1.8 µm")
+    legend_outside(ax)
+    return fig

@@ -4,9 +4,10 @@ AspiController in mode 0 (compensator only: v = Pi^-1[xd] by the exact per-step 
 its model) drives AspiActuator (the paper's identified model as the true actuator):
 ``controller.v -> plant.v``, xd = B1 sin 2 pi t for B1 = 2, 5, 10 um, two periods, step
 1e-3 s. The compensation error is u - u_d with u the actuator's hysteresis output and u_d
-the target the controller inverted (its ``ud`` output), both from the same row of the
-result (row k+1 holds the controller's u_d of sample t_k and the actuator's u = Pi[v_k]
-held over [t_k, t_k+1)).
+the target the controller inverted (its ``ud`` output), paired by
+``compensation_error(result, algorithm)``. The measured displacement x lags u by the
+actuator's first-order dynamics (tau = 0.1 s), which is why x against xd is an ellipse even
+when u = u_d exactly.
 
 Two controller models: "exact" (the controller's model is the actuator's: the paper's
 simulation, "exactly linear", residual at rounding level) and "identified" (the model of
@@ -15,15 +16,43 @@ the identification experiment: a small residual loop, as on the paper's hardware
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from .. import start_values
 from ..cosim import simulate
-from ._common import ACTUATOR, CONTROLLER, ExperimentResult, Row, actuator_start, open_system
+from ._common import ACTUATOR, CONTROLLER, actuator_start, open_system
+from ._plot import legend_outside, subplots
+from .result import Claim, ExperimentResult, Figure, Kind, Run, doc_body
+
+__all__ = ["run", "compensate", "compensation_error", "CompensationResult", "AMPLITUDES"]
 
 NAME = "compensation"
 AMPLITUDES = (2.0, 5.0, 10.0)
 EXACT_TOLERANCE = 1e-9  # um
+MODELS = ("exact", "identified")
+
+
+@dataclass(kw_only=True)
+class CompensationResult(ExperimentResult):
+    """residuals: (model label, B1) -> max |u - u_d| in um."""
+
+    residuals: dict
+
+
+def compensation_error(result, algorithm="gauss-seidel"):
+    """u - u_d of a co-simulation result with ``controller.v -> plant.v``, each u = Pi[v]
+    paired with the u_d that v was computed from.
+
+    Row k+1 of the controller holds sample t_k's u_d and v. Gauss-Seidel (controller
+    first): the plant holds that v over [t_k, t_k+1), so its u is in row k+1 too. Jacobi:
+    the plant holds the previous sample's v, so the matching u is one row later."""
+    if algorithm not in ("gauss-seidel", "jacobi"):
+        raise ValueError(f"algorithm = {algorithm!r}: use 'gauss-seidel' or 'jacobi'")
+    lag = 1 if algorithm == "jacobi" else 0
+    n = len(result)
+    return result["plant.u"][1 + lag:] - result["controller.ud"][1:n - lag]
 
 
 def compensate(fmus, amplitude, model=None, step=1e-3, periods=2.0, frequency=1.0,
@@ -44,30 +73,65 @@ def compensate(fmus, amplitude, model=None, step=1e-3, periods=2.0, frequency=1.
                                  "plant.u", "plant.x"])
 
 
-def run(fmus, identified=None, amplitudes=AMPLITUDES, step=1e-3, progress=None):
+def run(fmus, *, identified=None, amplitudes=AMPLITUDES, step=1e-3, progress=None):
     """``identified``: AspiParameters for the second variant (skipped when None)."""
-    rows, data, residuals = [], {}, {}
+    runs, claims, residuals = [], [], {}
     variants = [("exact", None)] + ([("identified", identified)] if identified is not None
                                     else [])
     for label, model in variants:
         for b1 in amplitudes:
             res = compensate(fmus, b1, model=model, step=step, progress=progress)
-            err = res["plant.u"] - res["controller.ud"]
-            r = float(np.max(np.abs(err)))
-            residuals[(label, b1)] = r
-            data[f"{label}_B1={b1:g}"] = res
+            r = float(np.max(np.abs(compensation_error(res))))
+            residuals[(label, float(b1))] = r
+            runs.append(Run(f"{label}_B1_{b1:g}", f"B1 = {b1:g} µm",
+                            {"model": label, "B1": float(b1)}, res))
             if label == "exact":
-                rows.append(Row(NAME, f"max |u - u_d|, exact model, B1 = {b1:g} um",
-                                "exactly linear (simulation)", f"{r:.1e} um",
-                                bool(r <= EXACT_TOLERANCE), "Fig. 13", "compensation.png"))
+                claims.append(Claim(f"max |u - u_d|, exact model, B1 = {b1:g} um",
+                                    "exactly linear (simulation)", f"{r:.1e} um", Kind.PAPER,
+                                    bool(r <= EXACT_TOLERANCE), "Fig. 13", "compensation"))
         if label == "identified":
-            rel = ", ".join(f"{100 * residuals[(label, b)] / b:.2g} %" for b in amplitudes)
-            rows.append(Row(NAME, "max |u - u_d| / B1, identified model, "
-                            f"B1 = {', '.join(f'{b:g}' for b in amplitudes)} um",
-                            "hardware: a small residual loop", rel, None, "Fig. 13",
-                            "compensation_error.png"))
-    return ExperimentResult(NAME, "Open-loop inverse compensation", rows, data,
-                            {"residuals": residuals})
+            rel = ", ".join(f"{100 * residuals[(label, float(b))] / b:.2g} %"
+                            for b in amplitudes)
+            claims.append(Claim("max |u - u_d| / B1, identified model, "
+                                f"B1 = {', '.join(f'{b:g}' for b in amplitudes)} um",
+                                "a small residual loop", rel, Kind.HARDWARE, None, "Fig. 13",
+                                "compensation_error"))
+    result = CompensationResult(name=NAME, title="Open-loop inverse compensation",
+                                paper_figures="Fig. 13", description=doc_body(__doc__),
+                                runs=runs, claims=claims, residuals=residuals)
+    result.figures = [Figure("compensation", lambda: _draw_compensation(result))]
+    if identified is not None:
+        result.figures.append(Figure("compensation_error", lambda: _draw_error(result)))
+    return result
 
 
-__all__ = ["run", "compensate", "AMPLITUDES"]
+def _draw_compensation(result):
+    labels = [m for m in MODELS if result.runs_where(model=m)]
+    fig, ax = subplots(len(labels), 2, figsize=(12, 4.8 * len(labels)), squeeze=False)
+    for i, label in enumerate(labels):
+        runs = sorted(result.runs_where(model=label), key=lambda r: -r.parameters["B1"])
+        for n, r in enumerate(runs):  # largest first, so all stay visible
+            d = r.result[1:]
+            ax[i, 0].plot(d["controller.ud"], d["plant.x"], lw=2.0 - 0.5 * n, label=r.label)
+            ax[i, 1].plot(d["controller.ud"], d["plant.u"], lw=3.0 - 1.0 * n, label=r.label)
+        ax[i, 0].set_xlabel("reference x_d (µm)")
+        ax[i, 0].set_ylabel("measured displacement x (µm)")
+        ax[i, 0].set_title(f"{label} model: x against x_d (paper Fig. 13)")
+        ax[i, 1].set_xlabel("desired output u_d (µm)")
+        ax[i, 1].set_ylabel("actuator output u (µm)")
+        ax[i, 1].set_title(f"{label} model: u against u_d")
+        for a in ax[i]:
+            legend_outside(a)
+    fig.suptitle("Open-loop inverse compensation, x_d = u_d = B1 sin 2πt (cf. paper Fig. 13)")
+    return fig
+
+
+def _draw_error(result):
+    fig, ax = subplots(figsize=(9, 4))
+    for r in result.runs_where(model="identified"):
+        ax.plot(r.result["time"][1:], compensation_error(r.result), lw=0.8, label=r.label)
+    ax.set_xlabel("time t (s)")
+    ax.set_ylabel("u - u_d (µm)")
+    ax.set_title("Compensation error with the identified model")
+    legend_outside(ax)
+    return fig

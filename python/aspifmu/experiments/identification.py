@@ -1,4 +1,4 @@
-"""Identification (paper Sec. 6.2, Figs 10-11; MODEL.md section 6).
+"""Identification (paper Sec. 6.2, Figs 10-11; docs/model.md §6).
 
 AspiActuator (the paper's identified model as the "true" actuator, tau = 0.1 s, the
 experiment's sensor: 35.53 nm quantisation plus Gaussian noise) is excited with an
@@ -8,6 +8,9 @@ to the measured (v, x) on the paper's thresholds r and slopes c. The identified 
 replays the excitation in a second AspiActuator (ideal sensor) as a cross-check, and is the
 controller's model in the "identified" variants of the other experiments.
 
+The data come from the same ASPI structure with the same r and c as the fit, so the model
+error is a self-consistency check, not the paper's hardware figure.
+
 Data convention: v[k] is the current applied over [t_k, t_k+1) (a DAC output), x[k] the
 displacement measured at t_k -- the convention of ``aspifmu.identify`` (x[k+1] follows
 from x[k] and v[k]).
@@ -16,15 +19,49 @@ from x[k] and v[k]).
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
-from .. import identify, paper_parameters
+from .. import hysteresis, identify, paper_parameters
 from ..cosim import simulate
-from ._common import ACTUATOR, ExperimentResult, Row, actuator_start, open_system
+from ..identify import IdentificationReport
+from ..params import AspiParameters
+from ._common import ACTUATOR, actuator_start, open_system
+from ._plot import legend_outside, subplots
+from .result import Claim, ExperimentResult, Figure, Kind, Run, Table, doc_body
+
+__all__ = ["run", "excitation", "measure", "IdentificationResult", "Sensor",
+           "SENSOR_RESOLUTION", "NOISE_STD"]
 
 SENSOR_RESOLUTION = 0.03553  # um, the capacitive sensor of the experiment
+NOISE_STD = 0.01             # um, this project's assumption (the paper gives none)
+PAPER_MODEL_ERROR = 2.5      # %, eq. 87 on the paper's hardware data
+TAU_TOLERANCE = 0.01         # relative recovery of the actuator's tau asked of the fit
 NAME = "identification"
+# p0 (the regressor v itself) and the shifts with c = 1.1, 1.2 are nearly collinear: noisy
+# data trade them against each other; their combined slope p0 + sum q_j c_j (the model's
+# slope just after a reversal) is what the data determine
+TRADED = ("p0", "q1", "q2")
+
+
+@dataclass(frozen=True)
+class Sensor:
+    resolution: float  # um, quantisation step
+    noise_std: float   # um
+    seed: int
+
+
+@dataclass(kw_only=True)
+class IdentificationResult(ExperimentResult):
+    """The identification experiment: ``identified`` is the fitted model (the controller's
+    model in the other experiments' "identified" variants)."""
+
+    identified: AspiParameters
+    fit: IdentificationReport
+    truth: AspiParameters
+    sensor: Sensor
+    weight_errors: dict  # weight name -> relative error of the fit against the truth
 
 
 def excitation(t, amplitude=6.0, decay=0.25, frequency=1.0):
@@ -33,7 +70,7 @@ def excitation(t, amplitude=6.0, decay=0.25, frequency=1.0):
     return amplitude * np.exp(-decay * t) * np.sin(2 * np.pi * frequency * t)
 
 
-def measure(fmus, v, step, tau=0.1, resolution=SENSOR_RESOLUTION, noise=0.01, seed=1,
+def measure(fmus, v, step, tau=0.1, resolution=SENSOR_RESOLUTION, noise=NOISE_STD, seed=1,
             params=None, progress=None):
     """Drive one AspiActuator with the sampled current v (v[k] held over [t_k, t_k+1));
     returns the cosim result (time, plant.v, plant.u, plant.x)."""
@@ -46,9 +83,10 @@ def measure(fmus, v, step, tau=0.1, resolution=SENSOR_RESOLUTION, noise=0.01, se
                         progress=progress)
 
 
-def run(fmus, stop_time=10.0, step=1e-3, tau=0.1, noise=0.01,
+def run(fmus, *, identified=None, stop_time=10.0, step=1e-3, tau=0.1, noise=NOISE_STD,
         resolution=SENSOR_RESOLUTION, seed=1, progress=None):
-    """Identify the actuator from co-simulated, sensed data (10 000 samples)."""
+    """Identify the actuator from co-simulated, sensed data (10 000 samples).
+    ``identified`` is ignored (this experiment produces it)."""
     n = int(round(stop_time / step))
     t = step * np.arange(n + 1)
     v = excitation(t)
@@ -64,41 +102,52 @@ def run(fmus, stop_time=10.0, step=1e-3, tau=0.1, noise=0.01,
     e_replay = 100.0 * (x - replay["plant.x"]) / np.max(np.abs(x))
 
     data = np.empty(n + 1, dtype=[("time", float), ("v", float), ("x", float),
-                                  ("u_true", float), ("x_model", float), ("e_m", float),
-                                  ("x_replay", float), ("e_replay", float)])
+                                  ("u_true", float), ("u_model", float), ("x_model", float),
+                                  ("e_m", float), ("x_replay", float), ("e_replay", float)])
     data["time"], data["v"], data["x"] = t, v, x
     data["u_true"] = meas["plant.u"]
+    data["u_model"] = hysteresis(params, v)
     data["x_model"], data["e_m"] = rep.x_model, rep.e_m
     data["x_replay"], data["e_replay"] = replay["plant.x"], e_replay
 
     names, paper_vals, fitted = _weights(truth), _values(truth), _values(params)
     rel = np.abs(fitted - paper_vals) / np.maximum(np.abs(paper_vals), 1e-12)
-    # p0 (the regressor v itself) and the shifts with c = 1.1, 1.2 are nearly collinear:
-    # noisy data trade them against each other, their combined slope p0 + sum q_j c_j
-    # (the model's slope just after a reversal) is what the data determine
-    traded = {"p0", "q1", "q2"}
-    rest = [i for i, nm in enumerate(names) if nm not in traded]
+    errors = dict(zip(names, rel.tolist()))
+    rest = [i for i, nm in enumerate(names) if nm not in TRADED]
     worst = rest[int(np.argmax(rel[rest]))]
-    slope_paper = truth.p0 + float(np.dot(truth.q, truth.c))
-    slope_fit = params.p0 + float(np.dot(params.q, params.c))
-    rows = [
-        Row(NAME, "model error |e_m| (eq. 87)", "< 2.5 %",
-            f"{rep.model_error_percent:.2f} % (FMU replay {np.max(np.abs(e_replay)):.2f} %)",
-            bool(rep.model_error_percent < 2.5), "Fig. 11", "identification.png"),
-        Row(NAME, "time constant tau", "not given (plant: 0.1 s)",
-            f"{rep.tau:.5g} s ({100 * (rep.tau / tau - 1):+.2f} %)", None, "-",
-            "identification.png"),
-        Row(NAME, "14 weights vs the paper's", "the printed table",
-            f"others within {math.ceil(1000 * rel[worst]) / 10:g} % ({names[worst]} the farthest); "
-            f"p0 + sum q c = {slope_fit:.4f} vs {slope_paper:.4f} um/A (p0, q1, q2 trade)",
-            None, "Sec. 6.2",
-            "identification_xv.png"),
+    slope_paper, slope_fit = _reversal_slope(truth), _reversal_slope(params)
+    e_max_replay = float(np.max(np.abs(e_replay)))
+    claims = [
+        Claim("model error |e_m| (eq. 87), ASPI fit", f"< {PAPER_MODEL_ERROR:g} %",
+              f"{rep.model_error_percent:.2f} % (FMU replay {e_max_replay:.2f} %)",
+              Kind.HARDWARE, None, "Fig. 11", "identification"),
+        Claim("time constant tau", f"not given; recovered within {100 * TAU_TOLERANCE:g} % "
+              f"of the plant's {tau:g} s", f"{rep.tau:.5g} s ({100 * (rep.tau / tau - 1):+.2f} %)",
+              Kind.CHECK, bool(abs(rep.tau / tau - 1) <= TAU_TOLERANCE), "-", "identification"),
+        Claim("14 weights vs the paper's", "the printed table (the true actuator here)",
+              f"others within {math.ceil(1000 * rel[worst]) / 10:g} % ({names[worst]} the "
+              f"farthest); {', '.join(f'{nm} {100 * errors[nm]:.0f} %' for nm in TRADED)}; "
+              f"p0 + sum q c = {slope_fit:.4f} vs {slope_paper:.4f} um/A (p0, q1, q2 trade)",
+              Kind.CHECK, None, "Sec. 6.2", "identification_xv"),
     ]
-    extra = {"identified": params, "report": rep, "truth": truth,
-             "parameter_table": list(zip(names, paper_vals.tolist(), fitted.tolist())),
-             "sensor": {"resolution": resolution, "noiseStd": noise, "seed": seed}}
-    return ExperimentResult(NAME, "Identification from sensed co-simulation data", rows,
-                            {"data": data}, extra)
+    sensor = Sensor(resolution, noise, seed)
+    result = IdentificationResult(
+        name=NAME, title="Identification from sensed co-simulation data",
+        paper_figures="Figs 10-11", description=doc_body(__doc__),
+        runs=[Run("data", "identification data and fit", {"tau": tau, "step": step}, data)],
+        claims=claims, identified=params, fit=rep, truth=truth, sensor=sensor,
+        weight_errors=errors)
+    result.figures = [Figure("identification", lambda: _draw_time(data)),
+                      Figure("identification_xv", lambda: _draw_loops(data))]
+    result.tables = [_parameter_table(names, paper_vals, fitted, rel, rep)]
+    result.notes = [
+        f"Sensor: quantisation {resolution} µm, noise σ = {noise} µm (seed {seed}). "
+        "The regressors of p0 (v itself) and of the shifts with c = 1.1 and 1.2 are nearly "
+        "collinear, so noisy data trade p0, q1, q2 against each other (errors "
+        + ", ".join(f"{nm} {100 * errors[nm]:.0f} %" for nm in TRADED)
+        + "); their combined slope after a reversal, p0 + Σ q_j c_j, is well determined: "
+        f"paper {slope_paper:.4f}, identified {slope_fit:.4f} µm/A."]
+    return result
 
 
 def _weights(p):
@@ -110,4 +159,50 @@ def _values(p):
     return np.concatenate([[p.p0], p.p, p.q, [p.g1, p.g2]])
 
 
-__all__ = ["run", "excitation", "measure", "SENSOR_RESOLUTION"]
+def _reversal_slope(p):
+    return float(p.p0 + np.dot(p.q, p.c))
+
+
+def _parameter_table(names, paper_vals, fitted, rel, rep):
+    rows = [(nm, f"{a:.4f}", f"{b:.4f}", f"{100 * e:.1f} %" + (" (traded)" if nm in TRADED
+                                                                 else ""))
+            for nm, a, b, e in zip(names, paper_vals, fitted, rel)]
+    rows.append(("tau (s)", "(plant 0.1)", f"{rep.tau:.5f}", ""))
+    return Table("Identified parameters (thresholds r and slopes c fixed at the paper's):",
+                 ("weight", "paper (true actuator)", "identified", "error"), tuple(rows))
+
+
+def _draw_time(d):
+    fig, ax = subplots(3, 1, figsize=(9, 7.5), sharex=True)
+    ax[0].plot(d["time"], d["v"], lw=0.8, label=r"$v = 6\,e^{-0.25t}\sin 2\pi t$")
+    ax[0].set_ylabel("current v (A)")
+    ax[1].plot(d["time"], d["x"], lw=0.8, label="measured x\n(quantised + noise)")
+    ax[1].plot(d["time"], d["x_model"], lw=0.8, ls="--", label="identified model")
+    ax[1].set_ylabel("displacement x (µm)")
+    ax[2].plot(d["time"], d["e_m"], lw=0.6, label="model error e_m\n(eq. 87)")
+    for s in (-PAPER_MODEL_ERROR, PAPER_MODEL_ERROR):
+        ax[2].axhline(s, color="r", ls=":", lw=1,
+                      label="paper's hardware\nbound ±2.5 %" if s > 0 else None)
+    ax[2].set_ylabel("e_m (%)")
+    ax[2].set_xlabel("time t (s)")
+    for a in ax:
+        legend_outside(a)
+    fig.suptitle("Identification from co-simulated sensor data (cf. paper Figs 10-11)")
+    return fig
+
+
+def _draw_loops(d):
+    fig, ax = subplots(1, 2, figsize=(12, 5))
+    panels = (("u_true", "true actuator", "u_model", "hysteresis output u (µm)",
+               "quasi-static loop u against v"),
+              ("x", "measured x", "x_model", "displacement x (µm)",
+               "dynamic x against v (first-order lag)"))
+    for a, (data, data_label, model, ylabel, title) in zip(ax, panels):
+        a.plot(d["v"], d[data], lw=0.7, label=data_label)
+        a.plot(d["v"], d[model], lw=0.7, ls="--", label="identified model")
+        a.set_xlabel("current v (A)")
+        a.set_ylabel(ylabel)
+        a.set_title(title)
+        legend_outside(a)
+    fig.suptitle("Identification data")
+    return fig
