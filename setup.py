@@ -95,7 +95,14 @@ extensions = [
         define_macros=[("NPY_NO_DEPRECATED_API", "NPY_1_7_API_VERSION")],
         depends=CORE_SOURCES + [os.path.join(CORE_DIR, h + ".h")
                                 for h in ("aspi_params", "hysteresis", "inverse", "dynamics")],
-    )
+    ),
+    # the co-simulation master's compiled stepping loop (calls FMU binaries by address)
+    Extension(
+        "aspifmu.cosim._loop",
+        sources=["python/aspifmu/cosim/_loop.pyx"],
+        include_dirs=["python/aspifmu/cosim"],
+        depends=["python/aspifmu/cosim/_clock.h"],
+    ),
 ]
 
 setup(

@@ -253,14 +253,15 @@ def test_fmu_failing_at_initialisation_is_reported_and_freed(fmus):
     assert open_instances() == 0
 
 
-def test_fmu_failing_in_a_step_is_reported_and_freed(fmus):
+@pytest.mark.parametrize("engine", ["python", "compiled"])
+def test_fmu_failing_in_a_step_is_reported_and_freed(fmus, engine):
     with System() as s:
         s.add("controller", fmus["AspiController"], start_values={"mode": 0})
         s.add("plant", fmus["AspiActuator"])
         s.connect("controller.v", "plant.v")
         s.set_input("controller.xd", lambda t: math.nan if t >= 0.5 else 1.0)
         with pytest.raises(FMUError) as info:
-            simulate(s, 1.0, 0.01)
+            simulate(s, 1.0, 0.01, engine=engine)
     e = info.value
     assert e.instance == "controller" and e.function == "fmi2DoStep"
     assert abs(e.time - 0.5) < 1e-12 and "t = 0.5" in str(e)

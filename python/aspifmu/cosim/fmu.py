@@ -12,16 +12,20 @@ import collections
 import ctypes
 import difflib
 import os
+import pathlib
+import sys
 import tempfile
-from ctypes import POINTER, byref, c_double, c_int, c_uint
+from ctypes import CFUNCTYPE, POINTER, c_char_p, c_double, c_int, c_size_t, c_uint, c_void_p
 
 import numpy as np
 
 __all__ = ["FMUError", "open_instances", "ExtractedFMU", "Instance", "IOBatch", "vtype",
-           "STATUS", "OK", "WARNING", "DISCARD", "ERROR", "FATAL"]
+           "address", "DoStepFunction", "STATUS", "OK", "WARNING", "DISCARD", "ERROR", "FATAL"]
 
 STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
 OK, WARNING, DISCARD, ERROR, FATAL = 0, 1, 2, 3, 4
+_CO_SIMULATION = 1  # fmi2Type
+_POINTER_SIZE = ctypes.sizeof(c_void_p)
 
 # ids of the instances currently instantiated and not yet freed (for leak checks)
 _OPEN: set = set()
@@ -127,25 +131,97 @@ class ExtractedFMU:
                 if v.causality == "output" and vtype(v) in ("Real", "Integer", "Boolean")]
 
 
+# the fmi2 functions the master calls: name -> (restype, argtypes after the component)
+_VR = POINTER(c_uint)
+_PROTOTYPES = {
+    "fmi2SetDebugLogging": (c_int, [c_int, c_size_t, POINTER(c_char_p)]),
+    "fmi2SetupExperiment": (c_int, [c_int, c_double, c_double, c_int, c_double]),
+    "fmi2EnterInitializationMode": (c_int, []),
+    "fmi2ExitInitializationMode": (c_int, []),
+    "fmi2Terminate": (c_int, []),
+    "fmi2FreeInstance": (None, []),
+    "fmi2SetReal": (c_int, [_VR, c_size_t, POINTER(c_double)]),
+    "fmi2SetInteger": (c_int, [_VR, c_size_t, POINTER(c_int)]),
+    "fmi2SetBoolean": (c_int, [_VR, c_size_t, POINTER(c_int)]),
+    "fmi2GetReal": (c_int, [_VR, c_size_t, POINTER(c_double)]),
+    "fmi2GetInteger": (c_int, [_VR, c_size_t, POINTER(c_int)]),
+    "fmi2GetBoolean": (c_int, [_VR, c_size_t, POINTER(c_int)]),
+    "fmi2DoStep": (c_int, [c_double, c_double, c_int]),
+    "fmi2GetFMUstate": (c_int, [c_void_p]),   # fmi2FMUstate*, an address in states
+    "fmi2SetFMUstate": (c_int, [c_void_p]),
+    "fmi2FreeFMUstate": (c_int, [c_void_p]),  # fmi2FMUstate*
+}
+_ROLLBACK_FUNCTIONS = ("fmi2GetFMUstate", "fmi2SetFMUstate", "fmi2FreeFMUstate")
+# the C signature of fmi2DoStep, for an intercept handed to compiled code
+DoStepFunction = CFUNCTYPE(c_int, c_void_p, c_double, c_double, c_int)
+
+
+def _load_binary(model):
+    """ctypes handle of the FMU's shared library and its fmi2 functions with prototypes."""
+    import fmpy
+    path = os.path.join(model.unzip_dir, "binaries", fmpy.platform,
+                        model.identifier + fmpy.sharedLibraryExtension)
+    if sys.platform == "win32":  # its DLL dependencies may sit next to it
+        with os.add_dll_directory(os.path.dirname(path)):
+            lib = ctypes.CDLL(path)
+    else:
+        lib = ctypes.CDLL(path)
+    fns = {}
+    for name, (restype, args) in _PROTOTYPES.items():
+        try:
+            fn = getattr(lib, name)
+        except AttributeError:
+            if name in _ROLLBACK_FUNCTIONS and not model.can_rollback:
+                continue
+            _unload(lib)
+            raise ValueError(f"{model.path}: its binary does not export {name}") from None
+        fn.restype = restype
+        fn.argtypes = [c_void_p] + args
+        fns[name] = fn
+    inst = getattr(lib, "fmi2Instantiate")
+    inst.restype = c_void_p
+    inst.argtypes = [c_char_p, c_int, c_char_p, c_char_p, c_void_p, c_int, c_int]
+    fns["fmi2Instantiate"] = inst
+    return lib, fns
+
+
+def _unload(lib):
+    from fmpy import freeLibrary
+    freeLibrary(lib._handle)
+
+
+def address(fn):
+    """The address of a ctypes function (for compiled code calling it directly)."""
+    return ctypes.cast(fn, c_void_p).value
+
+
 class Instance:
-    """One live FMU instance: fmpy's FMU2Slave plus the raw C functions for the hot loop."""
+    """One live FMU instance and the fmi2 functions of its binary.
+
+    intercept: optional f(do_step) -> do_step' wrapping the raw fmi2DoStep (for fault
+    injection); ``do_step_address`` is then the address of a C callback into it.
+    """
 
     def __init__(self, name, model, intercept=None, debug_logging=False):
-        from fmpy.fmi2 import (FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE,
-                               fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE)
         from fmpy import calloc, free
+        from fmpy.fmi2 import (fmi2CallbackFunctions, fmi2CallbackLoggerTYPE,
+                               fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE)
 
         self.name = name
         self.model = model
         self.log = collections.deque(maxlen=200)
         self.initialized = False
         self.last_status = OK
-        self.fmu = FMU2Slave(guid=model.md.guid, unzipDirectory=model.unzip_dir,
-                             modelIdentifier=model.identifier, instanceName=name)
         self.component = None
-        f = self.fmu._functions
+        self.states = None
+        self._lib, f = _load_binary(model)
         self.fns = f
-        self.doStep = f["fmi2DoStep"] if intercept is None else intercept(f["fmi2DoStep"])
+        if intercept is None:
+            self.doStep = f["fmi2DoStep"]
+            self._do_step_callback = None
+        else:
+            self.doStep = intercept(f["fmi2DoStep"])
+            self._do_step_callback = DoStepFunction(self.doStep)
         self.setters = {"Real": f["fmi2SetReal"], "Integer": f["fmi2SetInteger"],
                         "Boolean": f["fmi2SetBoolean"]}
         self.getters = {"Real": f["fmi2GetReal"], "Integer": f["fmi2GetInteger"],
@@ -171,18 +247,27 @@ class Instance:
         # name says so (debug_logging=True: every category)
         cats = [c.name for c in model.md.logCategories
                 if "warn" in c.name.lower() or "error" in c.name.lower()]
-        try:
-            self.fmu.instantiate(callbacks=cb, loggingOn=bool(debug_logging or cats))
-        except Exception:
-            self.fmu.freeLibrary()
+        resources = pathlib.Path(model.unzip_dir, "resources").as_uri()
+        component = f["fmi2Instantiate"](name.encode("utf-8"), _CO_SIMULATION,
+                                         model.md.guid.encode("utf-8"),
+                                         resources.encode("utf-8"), ctypes.addressof(cb),
+                                         0, int(bool(debug_logging or cats)))
+        if not component:
+            _unload(self._lib)
             raise FMUError(name, "fmi2Instantiate", ERROR, log=self.log,
-                           hint="the FMU returned NULL") from None
-        self.component = self.fmu.component
+                           hint="the FMU returned NULL")
+        self.component = component
         _OPEN.add(id(self))
-        self.states = None
         if cats and not debug_logging:
-            arr = (ctypes.c_char_p * len(cats))(*[c.encode() for c in cats])
+            arr = (c_char_p * len(cats))(*[c.encode() for c in cats])
             self.fns["fmi2SetDebugLogging"](self.component, 1, len(cats), arr)
+
+    @property
+    def do_step_address(self):
+        """Address of the fmi2DoStep the master calls (the intercept's callback if any)."""
+        if self._do_step_callback is not None:
+            return address(self._do_step_callback)
+        return address(self.fns["fmi2DoStep"])
 
     def warnings(self):
         return [m for m in self.log if m.startswith("[Warning]")]
@@ -207,8 +292,7 @@ class Instance:
 
     def setup(self, t0, tend):
         """fmi2SetupExperiment (no tolerance, stop time defined) and enter initialisation."""
-        self.call("fmi2SetupExperiment", 0, c_double(0.0), c_double(t0), 1, c_double(tend),
-                  t=t0)
+        self.call("fmi2SetupExperiment", 0, 0.0, t0, 1, tend, t=t0)
         self.call("fmi2EnterInitializationMode", t=t0)
         self.initialized = True
 
@@ -216,12 +300,15 @@ class Instance:
         self.call("fmi2ExitInitializationMode", t=t0)
 
     def allocate_states(self, count):
-        """Room for ``count`` saved FMU states (rollback levels)."""
-        from fmpy.fmi2 import fmi2FMUstate
-        self.states = [fmi2FMUstate() for _ in range(count)]
+        """Room for ``count`` saved FMU states (rollback levels), freed by ``free``."""
+        self.states = (c_void_p * count)()
 
     def save_state(self, level, t):
-        self.call("fmi2GetFMUstate", byref(self.states[level]), t=t)
+        self.call("fmi2GetFMUstate", self.state_address(level), t=t)
+
+    def state_address(self, level):
+        """Address of the saved-state pointer of rollback level ``level``."""
+        return ctypes.addressof(self.states) + level * _POINTER_SIZE
 
     def restore_state(self, level, t):
         self.call("fmi2SetFMUstate", self.states[level], t=t)
@@ -238,9 +325,10 @@ class Instance:
             return
         try:
             if self.states is not None:
-                for st in self.states:
-                    if st.value:
-                        self.fns["fmi2FreeFMUstate"](self.component, byref(st))
+                for level in range(len(self.states)):
+                    if self.states[level]:
+                        self.fns["fmi2FreeFMUstate"](self.component,
+                                                     self.state_address(level))
             if self.initialized and self.last_status <= WARNING:
                 self.fns["fmi2Terminate"](self.component)
         except Exception:  # pragma: no cover
@@ -252,7 +340,7 @@ class Instance:
                 self.component = None
                 _OPEN.discard(id(self))
                 try:
-                    self.fmu.freeLibrary()
+                    _unload(self._lib)
                 except Exception:  # pragma: no cover
                     pass
 

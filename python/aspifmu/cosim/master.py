@@ -13,15 +13,16 @@ import numpy as np
 
 from .fmu import Instance, vtype as _vtype
 from .inputs import input_values
+from .compiled import run_compiled
 from .stepping import run_steps
 from .system import System
 
-__all__ = ["simulate"]
+__all__ = ["simulate", "memory_per_step"]
 
 
 def simulate(system, stop_time, step_size, start_time=0.0, algorithm="gauss-seidel",
              order=None, outputs=None, rollback=False, max_retries=8, progress=None,
-             debug_logging=False, stats=None):
+             debug_logging=False, stats=None, engine="compiled", realtime=False):
     """Run a fixed-step co-simulation of ``system`` from start_time to stop_time.
 
     algorithm: "gauss-seidel" (default) or "jacobi"; order: explicit Gauss-Seidel order
@@ -33,7 +34,16 @@ def simulate(system, stop_time, step_size, start_time=0.0, algorithm="gauss-seid
     FMUs (default: only their warning and error categories; warnings logged during the run
     are repeated as one Python RuntimeWarning at the end);
     stats: optional dict that receives run statistics (order, steps, retries, substeps,
-    wall_time) and ``log``: {instance: the FMU's log messages, e.g. its warnings}.
+    wall_time: the whole call, loop_time: the stepping loop, in s) and ``log``: {instance:
+    the FMU's log messages, e.g. its warnings};
+    engine: "compiled" (default; the stepping loop in C, ``aspifmu.cosim._loop``) or
+    "python" (the reference loop, ``aspifmu.cosim.stepping``); both give bit-identical
+    results;
+    realtime: pace the run to wall-clock time (compiled engine): macro step k starts no
+    earlier than k*step_size after the loop's start (absolute deadlines, no drift) and the
+    loop ends at (stop_time - start_time). stats then also receives deadline_misses (steps
+    that started more than step_size/2 late), lateness_max and lateness_p99 (s), and
+    do_step_max and do_step_p99: {instance: wall time of its fmi2DoStep (s)}.
 
     Returns a numpy structured array with a ``time`` column and one column per recorded
     variable; row k holds the values at t_k = start_time + k*step_size.
@@ -47,6 +57,10 @@ def simulate(system, stop_time, step_size, start_time=0.0, algorithm="gauss-seid
         algorithm = "gauss-seidel"
     if algorithm not in ("gauss-seidel", "jacobi"):
         raise ValueError(f"algorithm {algorithm!r}: use 'gauss-seidel' or 'jacobi'")
+    if engine not in ("compiled", "python"):
+        raise ValueError(f"engine {engine!r}: use 'compiled' or 'python'")
+    if realtime and engine != "compiled":
+        raise ValueError("realtime=True paces the compiled loop: use engine='compiled'")
     h = float(step_size)
     t0, tend = float(start_time), float(stop_time)
     if not (math.isfinite(h) and h > 0):
@@ -86,7 +100,9 @@ def simulate(system, stop_time, step_size, start_time=0.0, algorithm="gauss-seid
         raise ValueError("outputs: a variable is listed twice")
     # the result (and the external inputs) are held in memory: refuse what cannot fit
     # before instantiating anything (a typo in the step size, e.g. 1e-9 for 1e-3)
-    need = 8.0 * (n + 1) * (len(rec) + len(system.inputs) + 2)
+    dtype = _result_dtype(system, rec)
+    need = (n + 1) * memory_per_step(dtype.itemsize, len(rec), len(system.inputs),
+                                     len(names), engine, realtime)
     avail = _physical_memory()
     if avail is not None and need > 0.5 * avail:
         raise ValueError(
@@ -116,6 +132,7 @@ def simulate(system, stop_time, step_size, start_time=0.0, algorithm="gauss-seid
         v = system.instances[key[0]]["model"].variables[key[1]]
         ext_vals.append(vals if _vtype(v) == "Real" else np.round(vals))
     ext = np.column_stack(ext_vals) if ext_vals else np.zeros((n + 1, 0))
+    del ext_vals
 
     slaves = {}
     t_wall = _time.perf_counter()
@@ -181,12 +198,20 @@ def simulate(system, stop_time, step_size, start_time=0.0, algorithm="gauss-seid
                 io.get(s, vals, t0)
 
         rec_slots = np.array([slot[k] for k in rec], dtype=np.intp)
-        out = np.empty((n + 1, len(rec)))
-        out[0] = vals[rec_slots]
         seq = [(slaves[nm], plans[nm][0], plans[nm][1]) for nm in order]
         info = {"order": list(order), "steps": n, "retries": 0, "substeps": 0}
-        run_steps(seq, vals, out, rec_slots, ext, ext_slots, times, h,
-                  algorithm == "jacobi", rollback, int(max_retries), progress, info)
+        args = (rec_slots, ext, ext_slots, times, h, algorithm == "jacobi", rollback,
+                int(max_retries), progress, info)
+        if engine == "compiled":
+            result = np.empty(n + 1, dtype=dtype)
+            run_compiled(seq, vals, result, dtype.names[1:], *args, realtime=realtime)
+        else:
+            out = np.empty((n + 1, len(rec)))
+            out[0] = vals[rec_slots]
+            run_steps(seq, vals, out, *args)
+            result = _result_from_rows(out, dtype)
+            del out
+        result["time"] = times
         info["wall_time"] = _time.perf_counter() - t_wall
         if stats is not None:
             stats.update(info)
@@ -202,19 +227,39 @@ def simulate(system, stop_time, step_size, start_time=0.0, algorithm="gauss-seid
             f"instance '{nm}': {w[0]}" + (f" (and {len(w) - 1} more)" if len(w) > 1 else "")
             for nm, w in warned), RuntimeWarning, stacklevel=2)
 
-    # structured result
-    dtypes = [("time", np.float64)]
-    for inst, var in rec:
-        vt = _vtype(system.instances[inst]["model"].variables[var])
-        dtypes.append((f"{inst}.{var}", {"Real": np.float64, "Integer": np.int32,
-                                         "Boolean": np.bool_}[vt]))
-    result = np.empty(n + 1, dtype=dtypes)
-    result["time"] = times
-    for j, (inst, var) in enumerate(rec):
-        col = out[:, j]
-        result[f"{inst}.{var}"] = col if dtypes[j + 1][1] is np.float64 else (
-            col != 0 if dtypes[j + 1][1] is np.bool_ else np.round(col))
     return result
+
+
+def _result_dtype(system, rec):
+    """The structured dtype of the result: time, then each recorded variable."""
+    types = {"Real": np.float64, "Integer": np.int32, "Boolean": np.bool_}
+    return np.dtype([("time", np.float64)] + [
+        (f"{inst}.{var}", types[_vtype(system.instances[inst]["model"].variables[var])])
+        for inst, var in rec])
+
+
+def _result_from_rows(out, dtype):
+    """The structured result from rows of slot values (the Python engine's record)."""
+    result = np.empty(len(out), dtype=dtype)
+    for j, name in enumerate(dtype.names[1:]):
+        col = out[:, j]
+        kind = dtype.fields[name][0]
+        result[name] = col if kind == np.float64 else (
+            col != 0 if kind == np.bool_ else np.round(col))
+    return result
+
+
+def memory_per_step(itemsize, n_recorded, n_inputs, n_instances, engine, realtime):
+    """Bytes held per communication point at the peak of a run: the time grid, the
+    external inputs (each evaluated, then stacked), the result rows, and for the Python
+    engine its float rows, the grid as a list of Python floats and a column being
+    converted; for a paced run the lateness and the doStep times (and a sorted copy)."""
+    need = 8 + 16 * n_inputs + itemsize
+    if engine == "python":
+        need += 8 * n_recorded + 32 + 16
+    if realtime:
+        need += 8 + 8 * n_instances + 8
+    return need
 
 
 def _physical_memory():

@@ -15,7 +15,9 @@ import time as _time
 
 from .fmu import DISCARD, WARNING, FMUError
 
-__all__ = ["run_steps", "make_bar", "discard_hint"]
+__all__ = ["run_steps", "Progress", "discard_hint", "exhausted_error"]
+
+_TICK_STEPS = 256  # steps between two looks at the progress bar
 
 
 class _Discard(Exception):
@@ -28,16 +30,11 @@ def run_steps(seq, vals, out, rec_slots, ext, ext_slots, times, h, jacobi, rollb
     """Run every macro step. seq: [(instance, set batches, get batches)] in the stepping
     order; vals: current value of every slot; out[k] receives vals[rec_slots] at t_k (row 0
     is filled by the caller); ext[k]: the external inputs at t_k, for the slots ext_slots;
-    info: receives the counts "retries" and "substeps"."""
+    info: receives the counts "retries" and "substeps" and "loop_time" (s)."""
     n = len(times) - 1
     tlist = times.tolist()
     no_prior = 0 if rollback else 1
-    bar = None
-    auto = progress is None
-    if progress is True:
-        bar = make_bar(n, 0)
-    wall0 = _time.perf_counter()
-    next_check = 256
+    bar = Progress(n, progress)
 
     # Gauss-Seidel: each instance is one group (set, step, get, then the next instance);
     # Jacobi: all instances form one group (all set from the values at t, all step, all get).
@@ -89,6 +86,7 @@ def run_steps(seq, vals, out, rec_slots, ext, ext_slots, times, h, jacobi, rollb
                 restore(level, saved, ts)
                 refine(ts, half, level + 1)
 
+    wall0 = _time.perf_counter()
     try:
         for k in range(n):
             t = tlist[k]
@@ -104,27 +102,55 @@ def run_steps(seq, vals, out, rec_slots, ext, ext_slots, times, h, jacobi, rollb
                     try:
                         refine(t, h, 1)
                     except _Discard as d2:
-                        s = d.inst
-                        raise FMUError(s.name, "fmi2DoStep", DISCARD, d2.t, s.log,
-                                       f"still discarded with step {d2.h:.3g} after "
-                                       f"{max_retries} halvings of {h:.3g}") from None
+                        raise exhausted_error(d.inst, d2.t, d2.h, max_retries, h) from None
             else:
                 sweep(t, h)
             out[k + 1] = vals[rec_slots]
-            if k == next_check:
-                next_check += 256
-                if bar is not None:
-                    bar.update(k + 1 - bar.n)
-                elif auto:
-                    elapsed = _time.perf_counter() - wall0
-                    if elapsed * n / (k + 1) > 3.0 and sys.stderr.isatty():
-                        bar = make_bar(n, k + 1)
-                        auto = False
-        if bar is not None:
-            bar.update(n - bar.n)
+            if (k + 1) % _TICK_STEPS == 0:
+                bar.tick(k + 1)
+        bar.finish()
+        info["loop_time"] = _time.perf_counter() - wall0
     finally:
-        if bar is not None:
-            bar.close()
+        bar.close()
+
+
+def exhausted_error(inst, t, hh, max_retries, h):
+    """The FMUError of a step still discarded after max_retries halvings of h (the first
+    instance that discarded it, the last sub-step [t, t + hh) tried)."""
+    return FMUError(inst.name, "fmi2DoStep", DISCARD, t, inst.log,
+                    f"still discarded with step {hh:.3g} after {max_retries} halvings "
+                    f"of {h:.3g}")
+
+
+class Progress:
+    """The progress bar of a run of n macro steps, told the step count now and then.
+
+    progress: True (a bar from the start), False (none), None (a bar appears on a terminal
+    when the run looks like it takes longer than about 3 s)."""
+
+    def __init__(self, n, progress):
+        self.n = n
+        self.auto = progress is None
+        self.bar = _make_bar(n, 0) if progress is True else None
+        self.wall0 = _time.perf_counter()
+
+    def tick(self, k):
+        """k macro steps are done."""
+        if self.bar is not None:
+            self.bar.update(k - self.bar.n)
+        elif self.auto:
+            elapsed = _time.perf_counter() - self.wall0
+            if elapsed * self.n / k > 3.0 and sys.stderr.isatty():
+                self.bar = _make_bar(self.n, k)
+                self.auto = False
+
+    def finish(self):
+        if self.bar is not None:
+            self.bar.update(self.n - self.bar.n)
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()
 
 
 def discard_hint(status, t, h):
@@ -134,8 +160,7 @@ def discard_hint(status, t, h):
     return f"step [{t:.12g}, {t + h:.12g})"
 
 
-def make_bar(total, initial):
-    """A tqdm progress bar over the macro steps."""
+def _make_bar(total, initial):
     from tqdm import tqdm
     return tqdm(total=total, initial=initial, unit="step", desc="co-simulation",
                 leave=False, mininterval=0.5)
