@@ -5,7 +5,7 @@ import pytest
 from aspifmu import (AspiParameters, hysteresis, inverse_hysteresis, inverse_hysteresis_detail,
                      paper_parameters)
 from aspifmu import _core
-from aspifmu.model import INV_ABOVE, INV_BELOW, INV_EXACT
+from aspifmu.operators import INV_ABOVE, INV_BELOW, INV_EXACT
 
 V_MIN, V_MAX = -6.0, 6.0
 

@@ -5,9 +5,9 @@ Arrays in, arrays out: every loop runs here in Cython over the C functions, and 
 equation lives in the C core; nothing here computes model mathematics of its own.
 Memories always start at 0 (the paper's initial state) unless stated otherwise.
 
-Models are passed as `Model` objects wrapping the C struct AspiParams. A Model is not
-validated on construction (aspifmu.params.AspiParameters does that, by calling
-`Model.check`), so that operators with arbitrary-sign weights, such as the PI inverse,
+Parameters are passed as `AspiParamsStruct` objects wrapping the C struct AspiParams. One
+is not validated on construction (aspifmu.params.AspiParameters does that, by calling
+`AspiParamsStruct.check`), so that operators with arbitrary-sign weights, such as the PI inverse,
 can be evaluated with the same code; only the capacities are enforced here, since they
 protect the fixed-size C arrays.
 """
@@ -101,8 +101,8 @@ cdef int _fill_operators(double *dst, object values, int capacity, str name) exc
     return <int>a.shape[0]
 
 
-cdef class Model:
-    """An ASPI model as the C core sees it (struct AspiParams). Not validated: see check()."""
+cdef class AspiParamsStruct:
+    """The C parameter struct AspiParams of an ASPI model. Not validated: see check()."""
     cdef AspiParams prm
 
     def __cinit__(self, double p0=1.0, p=(), r=(), q=(), c=(), double g1=0.0, double g2=0.0,
@@ -126,7 +126,7 @@ cdef class Model:
     @staticmethod
     def paper():
         """The identified actuator of the paper, as filled in by aspi_params_paper()."""
-        cdef Model m = Model()
+        cdef AspiParamsStruct m = AspiParamsStruct()
         aspi_params_paper(&m.prm)
         return m
 
@@ -165,7 +165,7 @@ cdef class Model:
         return 1 + self.prm.nPlay + self.prm.nShift + 2
 
 
-def hysteresis(Model model, v):
+def hysteresis(AspiParamsStruct params, v):
     """Pi[v] sample by sample (aspi_commit), memories from 0."""
     cdef const double[::1] vin = _vector(v, "v")
     cdef Py_ssize_t k, n = vin.shape[0]
@@ -175,11 +175,11 @@ def hysteresis(Model model, v):
     aspi_memory_reset(&mem)
     with nogil:
         for k in range(n):
-            u[k] = aspi_commit(&model.prm, &mem, vin[k])
+            u[k] = aspi_commit(&params.prm, &mem, vin[k])
     return out
 
 
-def shift_part(Model model, v):
+def shift_part(AspiParamsStruct params, v):
     """H[v] sample by sample: aspi_eval_shift_part at v with the memory of the previous
     sample (= its value after the move to v), then commit."""
     cdef const double[::1] vin = _vector(v, "v")
@@ -190,12 +190,12 @@ def shift_part(Model model, v):
     aspi_memory_reset(&mem)
     with nogil:
         for k in range(n):
-            h[k] = aspi_eval_shift_part(&model.prm, &mem, vin[k])
-            aspi_commit(&model.prm, &mem, vin[k])
+            h[k] = aspi_eval_shift_part(&params.prm, &mem, vin[k])
+            aspi_commit(&params.prm, &mem, vin[k])
     return out
 
 
-def inverse(Model model, ud, double v_min, double v_max):
+def inverse(AspiParamsStruct params, ud, double v_min, double v_max):
     """v[k] = Pi^-1[ud][k] by aspi_inverse_step (solve on [v_min, v_max], then commit).
 
     Returns (v, residual, status, iterations): residual = Pi_k(v) - ud, status one of
@@ -215,7 +215,7 @@ def inverse(Model model, ud, double v_min, double v_max):
     aspi_memory_reset(&mem)
     with nogil:
         for k in range(n):
-            r = aspi_inverse_step(&model.prm, &mem, target[k], v_min, v_max)
+            r = aspi_inverse_step(&params.prm, &mem, target[k], v_min, v_max)
             v[k] = r.v
             res[k] = r.residual
             status[k] = <cnp.int8_t>r.status
@@ -223,13 +223,13 @@ def inverse(Model model, ud, double v_min, double v_max):
     return v_out, res_out, status_out, iter_out
 
 
-def regressors(Model model, v):
+def regressors(AspiParamsStruct params, v):
     """Regressor matrix (n, 1 + nPlay + nShift + 2), rows from aspi_regressors after each
     commit: [v, F_r1..F_rn, Psi_c1..Psi_cm, -v^2, 1]. Column-major (Fortran order),
     which is what LAPACK and the column filter want."""
     cdef const double[::1] vin = _vector(v, "v")
     cdef Py_ssize_t k, j, n = vin.shape[0]
-    cdef int ncol = 1 + model.prm.nPlay + model.prm.nShift + 2
+    cdef int ncol = 1 + params.prm.nPlay + params.prm.nShift + 2
     out = np.empty((n, ncol), dtype=np.float64, order="F")
     cdef double[::1, :] C = out
     cdef double row[1 + ASPI_MAX_PLAY + ASPI_MAX_SHIFT + 2]
@@ -237,8 +237,8 @@ def regressors(Model model, v):
     aspi_memory_reset(&mem)
     with nogil:
         for k in range(n):
-            aspi_commit(&model.prm, &mem, vin[k])
-            aspi_regressors(&model.prm, &mem, vin[k], row)
+            aspi_commit(&params.prm, &mem, vin[k])
+            aspi_regressors(&params.prm, &mem, vin[k], row)
             for j in range(ncol):
                 C[k, j] = row[j]
     return out
@@ -248,7 +248,7 @@ def pi_operator(double p0, p, r, v):
     """P[v] = p0 v + sum p_i F_{r_i}[v] for weights of any sign (e.g. the PI inverse
     p0_inv, p_inv, r_inv of pi_inverse), memories from 0; evaluated by aspi_commit on a
     model without shifts (g1 = g2 = 0, so H = 0)."""
-    return hysteresis(Model(p0, p, r, (), (), 0.0, 0.0, 1.0), v)
+    return hysteresis(AspiParamsStruct(p0, p, r, (), (), 0.0, 0.0, 1.0), v)
 
 
 def play_series(r, v):
@@ -288,13 +288,13 @@ def stop_series(r, v):
     return out
 
 
-def pi_inverse(Model model):
+def pi_inverse(AspiParamsStruct params):
     """(p0_inv, p_inv, r_inv) of the Krejci-Kuhnen inverse of the PI part (aspi_pi_inverse)."""
-    cdef int n = model.prm.nPlay
+    cdef int n = params.prm.nPlay
     cdef double p0_inv = 0.0
     cdef double p_inv[ASPI_MAX_PLAY]
     cdef double r_inv[ASPI_MAX_PLAY]
-    aspi_pi_inverse(&model.prm, &p0_inv, p_inv, r_inv)
+    aspi_pi_inverse(&params.prm, &p0_inv, p_inv, r_inv)
     return (p0_inv,
             np.array([p_inv[i] for i in range(n)], dtype=np.float64),
             np.array([r_inv[i] for i in range(n)], dtype=np.float64))
@@ -342,3 +342,13 @@ def decay_series(double h, double tau, Py_ssize_t n):
     """Free response of the filter from x0 = 1: y[i] = e^{-i h/tau} (first_order_filter on u = 0)."""
     u = np.zeros(n, dtype=np.float64)
     return filter_first_order(h, tau, 1.0, u)
+
+
+def __getattr__(name):
+    # PEP 562: the struct's old name still resolves, with a warning
+    if name == "Model":
+        import warnings
+        warnings.warn("aspifmu._core.Model is deprecated; use aspifmu._core.AspiParamsStruct",
+                      DeprecationWarning, stacklevel=2)
+        return AspiParamsStruct
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -19,8 +19,8 @@ from typing import Callable, Dict
 import numpy as np
 
 from . import _core
-from .identify import identify
-from .model import hysteresis, inverse_hysteresis
+from .fitting import identify
+from .operators import hysteresis, inverse_hysteresis
 from .params import AspiParameters, paper_parameters
 
 

@@ -97,9 +97,9 @@ class AspiParameters:
     def n_shift(self) -> int:
         return int(self.q.size)
 
-    def core(self) -> "_core.Model":
+    def core(self) -> "_core.AspiParamsStruct":
         """The C struct view used by the extension functions."""
-        return _core.Model(self.p0, self.p, self.r, self.q, self.c, self.g1, self.g2, self.R1)
+        return _core.AspiParamsStruct(self.p0, self.p, self.r, self.q, self.c, self.g1, self.g2, self.R1)
 
     def to_dict(self) -> Dict[str, Any]:
         """Plain-Python dict (lists for the arrays) of the eight fields."""
@@ -167,7 +167,7 @@ class AspiParameters:
 def paper_parameters() -> AspiParameters:
     """The identified actuator of Sec. 6.2 (MODEL.md section 2), from the C core's
     aspi_params_paper(), the same defaults the FMUs start from."""
-    return AspiParameters(**_core.Model.paper().fields())
+    return AspiParameters(**_core.AspiParamsStruct.paper().fields())
 
 
 def start_values(params: AspiParameters) -> Dict[str, Any]:

@@ -2,9 +2,27 @@
 
 from __future__ import annotations
 
+import argparse
+import sys
+
 import numpy as np
 
-__all__ = ["build_or_reuse_fmus", "read_columns"]
+__all__ = ["DeprecatedOption", "build_or_reuse_fmus", "read_columns"]
+
+
+class DeprecatedOption(argparse.Action):
+    """An old spelling of an option: stores into the new option's dest and prints one line
+    ``aspifmu <cmd>: warning: OLD is deprecated; use NEW`` (hidden from --help)."""
+
+    def __init__(self, option_strings, dest, new, **kwargs):
+        kwargs.setdefault("help", argparse.SUPPRESS)
+        super().__init__(option_strings, dest, **kwargs)
+        self.new = new
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        print(f"{parser.prog}: warning: {option_string} is deprecated; use {self.new}",
+              file=sys.stderr)
+        setattr(namespace, self.dest, values)
 
 
 def build_or_reuse_fmus(fmu_dir, rebuild=False):

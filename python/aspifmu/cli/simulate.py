@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from ._common import build_or_reuse_fmus
+from ._common import DeprecatedOption, build_or_reuse_fmus
 
 __all__ = ["add_parser", "run"]
 
@@ -35,8 +35,10 @@ def add_parser(subparsers):
     s.add_argument("--x0", type=float, default=1.8, help="initial displacement in um (default 1.8)")
     s.add_argument("--weight-scale", type=float, default=1.0,
                    help="scale the actuator's true weights p0, p, q (model mismatch; default 1)")
-    s.add_argument("--model", default=None,
+    s.add_argument("--controller-params", default=None, metavar="PARAMS.json",
                    help="parameter JSON of the controller's model (default: the paper's)")
+    s.add_argument("--model", dest="controller_params", action=DeprecatedOption,
+                   new="--controller-params")
     s.add_argument("--noise", type=float, default=0.0, help="sensor noise std in um (default 0)")
     s.add_argument("--resolution", type=float, default=0.0,
                    help="sensor quantisation in um (default 0; the experiment's: 0.03553)")
@@ -57,13 +59,14 @@ def run(args):
     from ..experiments.compensation import compensation_error
 
     fmus = build_or_reuse_fmus(args.fmu_dir)
-    model = AspiParameters.load(args.model) if args.model else None
+    controller_params = (AspiParameters.load(args.controller_params)
+                         if args.controller_params else None)
     freq = args.frequency
     if freq is None:
         freq = 1.0 / (2 * math.pi) if args.mode == 1 else 1.0
     res, track = closed_loop(
         fmus, stop_time=args.stop_time, step=args.step, tau=args.tau, x0=args.x0,
-        model=model, resolution=args.resolution, noise=args.noise, seed=args.seed,
+        controller_params=controller_params, resolution=args.resolution, noise=args.noise, seed=args.seed,
         amplitude=args.amplitude, frequency=freq, algorithm=args.algorithm,
         weight_scale=args.weight_scale, mode=args.mode,
         progress=True if args.progress else None)

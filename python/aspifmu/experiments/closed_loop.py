@@ -25,6 +25,7 @@ import numpy as np
 from dataclasses import dataclass
 
 from .. import start_values
+from .._deprecation import renamed_keyword
 from ..cosim import simulate
 from ._common import ACTUATOR, CONTROLLER, actuator_start, open_system
 from ._plot import legend_outside, subplots, ylim_including
@@ -38,21 +39,23 @@ PAPER_STEADY_ERROR = 0.45  # um, over the last seconds
 V_LIMIT = 6.0              # A
 
 
-def closed_loop(fmus, stop_time=45.0, step=1e-3, tau=0.1, x0=1.8, model=None,
+@renamed_keyword("model", "controller_params")
+def closed_loop(fmus, stop_time=45.0, step=1e-3, tau=0.1, x0=1.8, controller_params=None,
                 resolution=0.0, noise=0.0, seed=1, amplitude=5.0, frequency=None,
                 algorithm="gauss-seidel", controller=None, weight_scale=1.0, mode=1,
                 progress=None):
     """One closed-loop co-simulation (mode 1; mode 0 runs the compensator alone, which
-    ignores the fed-back x). model: the controller's AspiParameters (None: its
-    default, the actuator's); weight_scale scales the *actuator's* true weights (model
-    mismatch); frequency: of xd = A sin(w t) in Hz (None: w = 1 rad/s as in the paper);
-    controller: extra controller start values. Returns (cosim result, tracking array)."""
+    ignores the fed-back x). controller_params: the controller's AspiParameters (None: its
+    default, the actuator's; ``model=`` is its deprecated spelling); weight_scale scales the
+    *actuator's* true weights (model mismatch); frequency: of xd = A sin(w t) in Hz (None:
+    w = 1 rad/s as in the paper); controller: extra controller start values. Returns
+    (cosim result, tracking array)."""
     from .. import paper_parameters
 
     w = 1.0 if frequency is None else 2 * np.pi * frequency
     ctrl = {"mode": int(mode), "x": x0}
-    if model is not None:
-        ctrl.update(start_values(model))
+    if controller_params is not None:
+        ctrl.update(start_values(controller_params))
     ctrl.update(controller or {})
     truth = None
     if weight_scale != 1.0:
@@ -127,10 +130,10 @@ def run(fmus, *, identified=None, stop_time=45.0, step=1e-3, progress=None):
     """``identified``: AspiParameters for the second variant (skipped when None). The full
     45 s are needed for the steady-error claim over 40-45 s."""
     runs, claims, mismatch = [], [], {}
-    variants = [("exact", dict(model=None))]
+    variants = [("exact", dict(controller_params=None))]
     if identified is not None:
-        variants.append(("identified", dict(model=identified, resolution=SENSOR_RESOLUTION,
-                                            noise=NOISE_STD)))
+        variants.append(("identified", dict(controller_params=identified,
+                                            resolution=SENSOR_RESOLUTION, noise=NOISE_STD)))
     for key, kw in variants:
         res, track = closed_loop(fmus, stop_time=stop_time, step=step, progress=progress, **kw)
         runs += [Run(key, VARIANTS[key], {"variant": key, "series": "cosim"}, res),

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import start_values
+from .._deprecation import renamed_keyword
 from ..cosim import simulate
 from ._common import ACTUATOR, CONTROLLER, actuator_start, open_system
 from ._plot import legend_outside, subplots
@@ -55,13 +56,14 @@ def compensation_error(result, algorithm="gauss-seidel"):
     return result["plant.u"][1 + lag:] - result["controller.ud"][1:n - lag]
 
 
-def compensate(fmus, amplitude, model=None, step=1e-3, periods=2.0, frequency=1.0,
-               progress=None):
-    """One open-loop run; model=None: the controller keeps its default (= the actuator's)
-    model. Returns the cosim result."""
+@renamed_keyword("model", "controller_params")
+def compensate(fmus, amplitude, controller_params=None, step=1e-3, periods=2.0,
+               frequency=1.0, progress=None):
+    """One open-loop run; controller_params=None (``model=`` is its deprecated spelling):
+    the controller keeps its default model, the actuator's. Returns the cosim result."""
     ctrl = {"mode": 0}
-    if model is not None:
-        ctrl.update(start_values(model))
+    if controller_params is not None:
+        ctrl.update(start_values(controller_params))
     w = 2 * np.pi * frequency
     instances = [("controller", CONTROLLER, ctrl), ("plant", ACTUATOR, actuator_start())]
     with open_system(fmus, instances) as system:
@@ -78,9 +80,10 @@ def run(fmus, *, identified=None, amplitudes=AMPLITUDES, step=1e-3, progress=Non
     runs, claims, residuals = [], [], {}
     variants = [("exact", None)] + ([("identified", identified)] if identified is not None
                                     else [])
-    for label, model in variants:
+    for label, controller_params in variants:
         for b1 in amplitudes:
-            res = compensate(fmus, b1, model=model, step=step, progress=progress)
+            res = compensate(fmus, b1, controller_params=controller_params, step=step,
+                             progress=progress)
             r = float(np.max(np.abs(compensation_error(res))))
             residuals[(label, float(b1))] = r
             runs.append(Run(f"{label}_B1_{b1:g}", f"B1 = {b1:g} µm",

@@ -23,8 +23,10 @@ from scipy.linalg import lapack, solve_triangular
 from scipy.optimize import minimize_scalar, nnls
 
 from . import _core
-from .model import _series, hysteresis
+from .operators import _series, hysteresis
 from .params import AspiParameters, _as_scalar
+
+__all__ = ["identify", "IdentificationReport", "DEFAULT_R1", "DEFAULT_P0_MIN"]
 
 DEFAULT_R1 = 100.0
 DEFAULT_P0_MIN = 1e-6

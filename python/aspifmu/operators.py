@@ -14,6 +14,12 @@ import numpy as np
 from . import _core
 from .params import AspiParameters, _as_scalar
 
+__all__ = [
+    "hysteresis", "shift_part", "inverse_hysteresis", "inverse_hysteresis_detail",
+    "InverseResult", "pi_inverse", "pi_operator", "compensation_error", "CompensationError",
+    "INV_EXACT", "INV_BELOW", "INV_ABOVE", "INV_NOT_CONVERGED",
+]
+
 #: status codes of inverse_hysteresis_detail (aspi_inverse_step's AspiInverseStatus)
 INV_EXACT = _core.INV_EXACT
 INV_BELOW = _core.INV_BELOW
