@@ -25,7 +25,7 @@ import numpy as np
 
 from .. import hysteresis, identify, paper_parameters
 from ..cosim import simulate
-from ..identify import IdentificationReport
+from ..fitting import IdentificationReport
 from ..params import AspiParameters
 from ._common import ACTUATOR, actuator_start, open_system
 from ._plot import legend_outside, subplots
