@@ -163,3 +163,22 @@ def test_bad_inputs_say_what_to_fix(excitation):
         identify(v, x, np.arange(17.0), prm.c)
     with pytest.raises(ValueError, match="all samples are 0"):
         identify(v, np.zeros_like(x), prm.r, prm.c)
+
+
+def test_pi_structure_fits_the_symmetric_model_alone(excitation, lagged):
+    """structure="pi": p0 and the plays only. On data of a PI model it recovers the weights
+    exactly; on the asymmetric actuator's data (same samples) it cannot follow the shifts,
+    and its model error is several times the ASPI fit's."""
+    paper = paper_parameters()
+    pi_true = paper.replace(q=np.zeros(0), c=np.zeros(0), g1=0.0, g2=0.0)
+    _t, v = excitation
+    est, rep = identify(v, hysteresis(pi_true, v), paper.r, paper.c, structure="pi")
+    assert est.n_shift == 0 and est.g1 == 0.0 and est.g2 == 0.0
+    assert np.allclose(np.r_[est.p0, est.p], np.r_[pi_true.p0, pi_true.p], atol=1e-9)
+    assert rep.model_error_percent < 1e-8
+    pi_fit, pi_rep = identify(v, lagged, paper.r, None, dt=DT, structure="pi")
+    _aspi, aspi_rep = identify(v, lagged, paper.r, paper.c, dt=DT)
+    assert pi_fit.n_shift == 0
+    assert pi_rep.model_error_percent > 3 * aspi_rep.model_error_percent
+    with pytest.raises(ValueError, match="structure"):
+        identify(v, lagged, paper.r, paper.c, structure="PI model")

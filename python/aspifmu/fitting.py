@@ -183,7 +183,8 @@ def _check_inputs(v, x, dt, x0, tau_bounds, n_columns):
 
 def identify(v, x, r, c, dt: Optional[float] = None, *, x0: Optional[float] = None,
              tau_bounds: Tuple[float, float] = (1e-4, 10.0), R1: float = DEFAULT_R1,
-             p0_min: float = DEFAULT_P0_MIN) -> Tuple[AspiParameters, IdentificationReport]:
+             p0_min: float = DEFAULT_P0_MIN,
+             structure: str = "aspi") -> Tuple[AspiParameters, IdentificationReport]:
     """Fit the ASPI weights (and, with dt, the time constant tau) to samples (v, x).
 
     v: input current per sample (A); x: measured displacement per sample (um);
@@ -192,9 +193,16 @@ def identify(v, x, r, c, dt: Optional[float] = None, *, x0: Optional[float] = No
     x0: the initial displacement if known (identified otherwise; dt only);
     tau_bounds: search range of tau (s); R1: the fixed saturation bound;
     p0_min: lower bound on p0 (a valid model needs p0 > 0; data that a quasi-static fit
-    cannot explain may push p0 there, flagged as report.p0_at_bound).
+    cannot explain may push p0 there, flagged as report.p0_at_bound);
+    structure: "aspi" (default) fits the whole model; "pi" fits the symmetric PI model
+    alone, p0 and the play weights (no shift operators, g1 = g2 = 0; c is ignored).
     Returns (AspiParameters, IdentificationReport).
     """
+    if structure not in ("aspi", "pi"):
+        raise ValueError(f"structure = {structure!r}: use 'aspi' (the whole model) or 'pi' "
+                         "(the symmetric PI part alone)")
+    if structure == "pi":
+        c = np.zeros(0)
     # The template validates r and c (ValueError naming r[i] / c[j]) and fixes the layout.
     n_play, n_shift = np.size(r), np.size(c)
     if n_play > _core.MAX_PLAY:
@@ -203,13 +211,14 @@ def identify(v, x, r, c, dt: Optional[float] = None, *, x0: Optional[float] = No
         raise ValueError(f"c: {n_shift} slopes exceed the capacity of {_core.MAX_SHIFT} shifts")
     template = AspiParameters(p0=1.0, p=np.ones(n_play), r=r, q=np.ones(n_shift), c=c,
                               g1=0.0, g2=0.0, R1=R1)
-    n_weights = template.core().n_regressors
+    # the PI model's regressors are v and the plays: the first 1 + n columns
+    n_weights = 1 + n_play if structure == "pi" else template.core().n_regressors
     v, x, dt, x0, bounds = _check_inputs(v, x, dt, x0, tau_bounds,
                                          n_weights + (0 if dt is None or x0 is not None else 2))
     p0_min = _as_scalar(p0_min, "p0_min")
     if not (np.isfinite(p0_min) and p0_min > 0.0):
         raise ValueError(f"p0_min = {p0_min}: must be finite and > 0 (a valid model needs p0 > 0)")
-    C = _core.regressors(template.core(), v)
+    C = np.asfortranarray(_core.regressors(template.core(), v)[:, :n_weights])
     # p0 >= p0_min: solve for p0 - p0_min >= 0 against x minus the p0_min v contribution.
     shift0 = np.zeros(n_weights)
     shift0[0] = p0_min
@@ -263,7 +272,8 @@ def identify(v, x, r, c, dt: Optional[float] = None, *, x0: Optional[float] = No
     p0_at_bound = bool(lam[0] <= p0_min * (1.0 + 1e-9))
     params = AspiParameters(p0=float(lam[0]), p=lam[1:1 + n_play], r=template.r,
                             q=lam[1 + n_play:1 + n_play + n_shift], c=template.c,
-                            g1=float(lam[-2]), g2=float(lam[-1]), R1=R1)
+                            g1=float(lam[-2]) if structure == "aspi" else 0.0,
+                            g2=float(lam[-1]) if structure == "aspi" else 0.0, R1=R1)
 
     unsat = C[:, 1 + n_play:] @ lam[1 + n_play:]
     saturation_active = bool(np.any(np.abs(unsat) >= R1))
