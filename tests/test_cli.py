@@ -42,8 +42,71 @@ def test_reproduce_writes_the_report(fmu_dir, tmp_path):
     for png in pngs:
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", png
         assert f"({png.name})" in report, png.name
+    _check_issue10_report(report, out)
     track = read_csv(out / "closed_loop_exact_tracking.csv")
     assert abs(track["time"][-1] - 44.999) < 1e-9 and np.all(track["inFunnel"] == 1)
+
+
+def _claims_table(report):
+    lines = [ln for ln in report.splitlines() if ln.startswith("| experiment |")]
+    start = report.splitlines().index(lines[0])
+    rows = []
+    for ln in report.splitlines()[start:]:
+        if not ln.startswith("|"):
+            break
+        rows.append([c.strip() for c in ln.strip().strip("|").split(" | ")])
+    header = rows[0]
+    return [dict(zip(header, r)) for r in rows[2:]]
+
+
+def _number_after(word, text):
+    """The number following the whole word ``word`` in text ("PI" not inside "ASPI")."""
+    import re
+    return float(re.search(rf"(?<![A-Za-z]){word} ([0-9.eE+-]+)", text).group(1))
+
+
+def _check_issue10_report(report, out):
+    """The report makes the PI-versus-ASPI case honestly (issue 10's Must show)."""
+    from aspifmu.experiments import datasets
+
+    claims = _claims_table(report)
+    # no row whose paper value comes from hardware is marked as holding
+    hardware = [c for c in claims if c["paper (hardware)"]]
+    assert hardware and all(c["holds"] == "-" for c in hardware), hardware
+    # the paper's 2.5 % is a hardware figure: in that column only
+    for c in claims:
+        for col, cell in c.items():
+            if "2.5 %" in cell:
+                assert col == "paper (hardware)", (col, c)
+    # the assumptions paragraph at the top names tau and its source
+    top = report.split("| experiment |")[0]
+    assert "## Assumptions" in top and "tau = 0.1 s" in top
+    assert "paper gives no time constant" in top and "controller gains fit it" in top
+    # identification: PI and ASPI model errors on the same data, for each data set
+    sets = ["the paper's actuator"] + (["the non-twin actuator"]
+                                       if datasets.nontwin_dataset() is not None else [])
+    for label in sets:
+        row = next(c for c in claims if c["quantity"] ==
+                   f"model error (eq. 87), PI vs ASPI fit on the same data ({label})")
+        pi, aspi = (_number_after(name, row["this run"]) for name in ("PI", "ASPI"))
+        if label == "the paper's actuator":
+            assert pi >= 3 * aspi and aspi < 1.0 and row["holds"] == "yes", row
+        assert f"| {label} |" in report   # its row in the model-error table
+    # the compensator comparison tables: every compensator, open loop on u and x, closed loop
+    for text in ("| none (linear gain) | sine5 |", "| PI inverse | sine5 |",
+                 "| ASPI inverse | sine5 |", "| exact inverse | sine5 |",
+                 "max \\|x - G_τ[x_d]\\|", "| ASPI inverse, adaptation off |",
+                 "funnelResets", "first funnel exit", "masks most of the compensator's quality"):
+        assert text in report, text
+    u_row = next(c for c in claims if c["quantity"].startswith("open loop on u")
+                 and "paper" in c["quantity"])
+    assert u_row["holds"] == "yes"
+    aspi, pi, linear = (_number_after(name, u_row["this run"])
+                        for name in ("ASPI", "PI", "linear"))
+    assert pi >= 5 * aspi and linear >= 5 * aspi, u_row
+    # Fig. 2 from Table 1: a row and a figure
+    fig2 = [c for c in claims if c["paper"] == "Fig. 2"]
+    assert fig2 and fig2[0]["holds"] == "yes" and (out / "pi_versus_aspi.png").exists()
 
 
 def test_identify_command_on_a_csv(fmus, tmp_path, capsys):

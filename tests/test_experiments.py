@@ -5,7 +5,8 @@ import pytest
 
 from aspifmu import AspiParameters, paper_parameters
 from aspifmu.cosim import open_instances
-from aspifmu.experiments import Run, closed_loop, compensation, identification, loops
+from aspifmu.experiments import (Kind, Run, closed_loop, comparison, compensation, datasets,
+                                 identification, loops, pi_versus_aspi)
 
 
 @pytest.fixture(scope="module")
@@ -45,7 +46,7 @@ def test_loops_are_left_asymmetric_with_the_papers_gaps(fmus):
 
 
 def test_open_loop_compensation_exact_and_identified(fmus, ident):
-    res = compensation.run(fmus, identified=ident.identified)
+    res = compensation.run(fmus, identification=ident)
     for b1 in compensation.AMPLITUDES:
         assert res.residuals[("exact", b1)] <= 1e-9, b1
         ident_res = res.residuals[("identified", b1)]
@@ -58,7 +59,7 @@ def test_open_loop_compensation_exact_and_identified(fmus, ident):
 
 
 def test_closed_loop_keeps_the_funnel_and_the_papers_error(fmus, ident):
-    res = closed_loop.run(fmus, identified=ident.identified)
+    res = closed_loop.run(fmus, identification=ident)
     for key in ("exact", "identified"):
         tr = res.tracking(key)
         assert np.all(tr["inFunnel"]), key
@@ -114,3 +115,90 @@ def test_identification_weight_row_does_not_round_the_worst_error_down(ident):
     stated = float(row.this_run.split("within ")[1].split(" %")[0])
     worst = max(e for nm, e in ident.weight_errors.items() if nm not in ("p0", "q1", "q2"))
     assert stated >= 100 * worst, (stated, 100 * worst)
+
+
+# ------------------------------------------------------------ PI versus ASPI (issue 10)
+
+@pytest.fixture(scope="module")
+def comparison_result(fmus, ident):
+    return comparison.run(fmus, identification=ident)
+
+
+def test_identification_fits_pi_and_aspi_to_the_same_data(ident):
+    """On the paper's actuator the symmetric PI fit's model error is at least 3 times the
+    ASPI fit's, which is below 1 % (a self-consistency check: same structure); the
+    hardware 2.5 % is a hardware column value, never held."""
+    paper = ident.fits["paper"]
+    assert paper.models["pi"].n_shift == 0 and paper.models["linear"].n_play == 0
+    assert paper.error("aspi") < 1.0
+    assert paper.error("pi") >= 3 * paper.error("aspi")
+    assert paper.error("linear") > paper.error("pi")
+    row = next(c for c in ident.claims if "PI vs ASPI" in c.what and "paper" in c.what)
+    assert row.kind is Kind.PAPER and row.holds and "2.5" not in row.paper
+    hardware = [c for c in ident.claims if "2.5" in c.paper]
+    assert hardware and all(c.kind is Kind.HARDWARE and c.holds is None for c in hardware)
+    # every weight's error, the traded p0, q1, q2 included, with the collinearity note
+    assert set(ident.weight_errors) >= {"p0", "q1", "q2", "g1", "g2"}
+    table = next(t for t in ident.tables if t.columns[0] == "weight")
+    assert {row[0] for row in table.rows} >= {"p0", "q1", "q2"}
+    assert any("collinear" in n for n in ident.notes)
+
+
+def test_identification_covers_the_non_twin_data_set_when_shipped(ident):
+    if datasets.nontwin_dataset() is None:
+        pytest.skip("examples/data/nontwin.csv is not in this checkout")
+    f = ident.fits["nontwin"]
+    assert f.dataset.r != tuple(paper_parameters().r)   # the structure follows the data
+    assert 0 < f.error("aspi") < f.error("pi") < f.error("linear")
+    assert any("non-twin" in c.what and "PI vs ASPI" in c.what for c in ident.claims)
+
+
+def test_comparison_open_loop_aspi_inverse_beats_pi_and_linear_by_5(comparison_result):
+    om = comparison_result.open_loop["paper"]
+    refs = {r for (_c, r) in om}
+    assert refs == {"sine5", "sine10", "multisine"}
+    for ref in refs:
+        aspi = om[("aspi", ref)]["u_max"]
+        assert om[("pi", ref)]["u_max"] >= 5 * aspi, ref
+        assert om[("linear", ref)]["u_max"] >= 5 * aspi, ref
+        # the exact inverse: u = u_d, and x is exactly the reference through the plant's
+        # own dynamics (which checks the pairing of x with G_tau[x_d] sample by sample)
+        assert om[("exact", ref)]["u_max"] < 1e-9 and om[("exact", ref)]["x_max"] < 1e-9
+        assert om[("pi", ref)]["x_max"] >= 5 * om[("aspi", ref)]["x_max"], ref
+    claim = next(c for c in comparison_result.claims if c.what.startswith("open loop on u")
+                 and "paper" in c.what)
+    assert claim.kind is Kind.PAPER and claim.holds
+
+
+def test_comparison_closed_loop_rows_report_resets_and_funnel_exits(comparison_result):
+    for name, cm in comparison_result.closed_loop.items():
+        assert set(cm) == {"linear", "pi", "aspi", "exact", "aspi_fixed"}, name
+        for key, m in cm.items():
+            assert m["max"] >= m["rms"] > 0 and isinstance(m["resets"], int), (name, key)
+            assert (m["first_exit"] is None) == (m["resets"] == 0), (name, key)
+    cm = comparison_result.closed_loop["paper"]
+    for key in ("linear", "pi", "aspi", "exact"):
+        assert cm[key]["first_exit"] is None and cm[key]["max"] < 0.45, key
+    # adaptation off: the inverse alone does not hold the funnel
+    assert cm["aspi_fixed"]["first_exit"] is not None and cm["aspi_fixed"]["max"] > 1.0
+    # the adaptive loop masks the compensator: open-loop ratio >> closed-loop ratio
+    om = comparison_result.open_loop["paper"]
+    assert (cm["linear"]["max"] / cm["aspi"]["max"]
+            < 0.1 * om[("linear", "sine5")]["u_max"] / om[("aspi", "sine5")]["u_max"])
+    assert any("masks most of the compensator's quality" in n for n in comparison_result.notes)
+    labels = {row[0] for t in comparison_result.tables for row in t.rows}
+    assert labels >= {"none (linear gain)", "PI inverse", "ASPI inverse", "exact inverse",
+                      "ASPI inverse, adaptation off"}
+    assert {f.name for f in comparison_result.figures} == {
+        "comparison_open_loop_u", "comparison_open_loop_x", "comparison_closed_loop"}
+
+
+def test_fig2_from_table1_pi_symmetric_aspi_left_asymmetric():
+    res = pi_versus_aspi.run()
+    (_g_pi, v_pi), (_g_aspi, v_aspi) = res.peaks["pi"], res.peaks["aspi"]
+    assert abs(v_pi) <= 0.05 and v_aspi < -0.05
+    assert res.holds and res.claims[0].paper_figure == "Fig. 2"
+    assert [f.name for f in res.figures] == ["pi_versus_aspi"]
+    # PI model: central symmetry of the outer loop, gap(v) = gap(-v)
+    g = res.run("gaps").result
+    assert np.allclose(g["gap_pi"], g["gap_pi"][::-1], atol=1e-9)

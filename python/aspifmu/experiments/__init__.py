@@ -1,10 +1,11 @@
 """The experiments of docs/model.md §9, each a co-simulation of the project's FMUs.
 
-One module per experiment; each has ``run(fmus, *, identified=None, progress=None, ...)``
-returning an ``ExperimentResult`` (a subclass with the experiment's typed values), where
-``fmus`` maps a model identifier ("AspiActuator", "AspiController") to the path of its .fmu
-(``aspifmu.fmubuild.build_fmus()`` returns such a dict) and ``identified`` is the model
-fitted by the identification experiment (experiments that do not use it ignore it). An
+One module per experiment; each has ``run(fmus, *, identification=None, progress=None,
+...)`` returning an ``ExperimentResult`` (a subclass with the experiment's typed values),
+where ``fmus`` maps a model identifier ("AspiActuator", "AspiController") to the path of
+its .fmu (``aspifmu.fmubuild.build_fmus()`` returns such a dict) and ``identification`` is
+the identification experiment's ``IdentificationResult`` (its ``identified`` model, its
+``fits`` of every data set; experiments that do not use it ignore it). An
 ExperimentResult owns its runs (``Run``: name, label, parameters, structured array), its
 claims (``Claim``, whose ``Kind`` says whether the paper's value is comparable or a
 hardware figure), its figures and tables; ``aspifmu.report`` lays them out.
@@ -14,10 +15,11 @@ identified parameters become the controller's model in the "identified" variants
 """
 
 from .result import Claim, ExperimentResult, Figure, Kind, Run, Table
-from . import identification, loops, compensation, closed_loop
+from . import identification, pi_versus_aspi, loops, compensation, closed_loop, comparison
 
 __all__ = ["run_all", "EXPERIMENTS", "ASSUMPTIONS", "Claim", "ExperimentResult", "Figure", "Kind", "Run",
-           "Table", "identification", "loops", "compensation", "closed_loop"]
+           "Table", "identification", "pi_versus_aspi", "loops", "compensation", "closed_loop",
+           "comparison"]
 
 # what this reproduction assumes where the paper is silent (stated at the top of the report)
 ASSUMPTIONS = (
@@ -35,13 +37,13 @@ ASSUMPTIONS = (
     "dynamics, so hardware figures of the paper are shown for reference, not held.",
 )
 
-# the experiments after the identification, in report order (each takes identified=)
-EXPERIMENTS = (loops, compensation, closed_loop)
+# the experiments after the identification, in report order (each takes identification=)
+EXPERIMENTS = (pi_versus_aspi, loops, compensation, closed_loop, comparison)
 
 
 def run_all(fmus, progress=None):
     """Run every experiment at full length; returns a list of ExperimentResult in report
     order."""
     ident = identification.run(fmus, progress=progress)
-    return [ident] + [m.run(fmus, identified=ident.identified, progress=progress)
+    return [ident] + [m.run(fmus, identification=ident, progress=progress)
                       for m in EXPERIMENTS]

@@ -126,9 +126,11 @@ def assess(track, label, steady_from=40.0):
     ]
 
 
-def run(fmus, *, identified=None, stop_time=45.0, step=1e-3, progress=None):
-    """``identified``: AspiParameters for the second variant (skipped when None). The full
-    45 s are needed for the steady-error claim over 40-45 s."""
+def run(fmus, *, identification=None, stop_time=45.0, step=1e-3, progress=None):
+    """``identification``: the identification experiment's result, whose model is the
+    second variant's (skipped when None). The full 45 s are needed for the steady-error
+    claim over 40-45 s."""
+    identified = None if identification is None else identification.identified
     runs, claims, mismatch = [], [], {}
     variants = [("exact", dict(controller_params=None))]
     if identified is not None:

@@ -75,8 +75,10 @@ def compensate(fmus, amplitude, controller_params=None, step=1e-3, periods=2.0,
                                  "plant.u", "plant.x"])
 
 
-def run(fmus, *, identified=None, amplitudes=AMPLITUDES, step=1e-3, progress=None):
-    """``identified``: AspiParameters for the second variant (skipped when None)."""
+def run(fmus, *, identification=None, amplitudes=AMPLITUDES, step=1e-3, progress=None):
+    """``identification``: the identification experiment's result, whose model is the
+    second variant's (skipped when None)."""
+    identified = None if identification is None else identification.identified
     runs, claims, residuals = [], [], {}
     variants = [("exact", None)] + ([("identified", identified)] if identified is not None
                                     else [])

@@ -8,8 +8,13 @@ to the measured (v, x) on the paper's thresholds r and slopes c. The identified 
 replays the excitation in a second AspiActuator (ideal sensor) as a cross-check, and is the
 controller's model in the "identified" variants of the other experiments.
 
-The data come from the same ASPI structure with the same r and c as the fit, so the model
-error is a self-consistency check, not the paper's hardware figure.
+The same sensed data are also fitted with the symmetric PI model alone
+(``structure="pi"``: p0 and the plays) and with a linear gain (a PI model without plays),
+so that the model errors compare like with like. The paper's data come from the same ASPI
+structure with the same r and c as the fit, so the ASPI model error is a self-consistency
+check, not the paper's hardware figure; the shipped non-twin data set (an actuator the
+fitted structure cannot reproduce, see ``aspifmu.experiments.datasets``) is fitted the same
+way on the structure chosen from its current range.
 
 Data convention: v[k] is the current applied over [t_k, t_k+1) (a DAC output), x[k] the
 displacement measured at t_k -- the convention of ``aspifmu.identify`` (x[k+1] follows
@@ -20,25 +25,31 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Dict, Mapping
 
 import numpy as np
 
-from .. import hysteresis, identify, paper_parameters
+from .. import hysteresis, identify
 from ..cosim import simulate
 from ..fitting import IdentificationReport
 from ..params import AspiParameters
 from ._common import ACTUATOR, actuator_start, open_system
 from ._plot import legend_outside, subplots
+from .datasets import DataSet, Sensor, nontwin_dataset, paper_dataset
 from .result import Claim, ExperimentResult, Figure, Kind, Run, Table, doc_body
 
-__all__ = ["run", "excitation", "measure", "IdentificationResult", "Sensor",
-           "SENSOR_RESOLUTION", "NOISE_STD"]
+__all__ = ["run", "excitation", "measure", "fit_all", "IdentificationResult", "Fits",
+           "STRUCTURES", "SENSOR_RESOLUTION", "NOISE_STD"]
 
 SENSOR_RESOLUTION = 0.03553  # um, the capacitive sensor of the experiment
 NOISE_STD = 0.01             # um, this project's assumption (the paper gives none)
 PAPER_MODEL_ERROR = 2.5      # %, eq. 87 on the paper's hardware data
 TAU_TOLERANCE = 0.01         # relative recovery of the actuator's tau asked of the fit
+PI_OVER_ASPI = 3.0           # the PI fit's model error at least this many times the ASPI's
+ASPI_SELF_CONSISTENT = 1.0   # %, the ASPI fit's model error on data of its own structure
 NAME = "identification"
+# the model structures fitted to the same data: label of each
+STRUCTURES = {"linear": "linear gain", "pi": "PI model", "aspi": "ASPI model"}
 # p0 (the regressor v itself) and the shifts with c = 1.1, 1.2 are nearly collinear: noisy
 # data trade them against each other; their combined slope p0 + sum q_j c_j (the model's
 # slope just after a reversal) is what the data determine
@@ -46,22 +57,30 @@ TRADED = ("p0", "q1", "q2")
 
 
 @dataclass(frozen=True)
-class Sensor:
-    resolution: float  # um, quantisation step
-    noise_std: float   # um
-    seed: int
+class Fits:
+    """The models fitted to one data set: STRUCTURES key -> model and fit report."""
+
+    dataset: DataSet
+    models: Mapping[str, AspiParameters]
+    reports: Mapping[str, IdentificationReport]
+
+    def error(self, structure):
+        """The model error of eq. 87 (%) of one structure's fit."""
+        return self.reports[structure].model_error_percent
 
 
 @dataclass(kw_only=True)
 class IdentificationResult(ExperimentResult):
-    """The identification experiment: ``identified`` is the fitted model (the controller's
-    model in the other experiments' "identified" variants)."""
+    """The identification experiment: ``identified`` is the ASPI model fitted to the
+    paper's actuator (the controller's model in the other experiments' "identified"
+    variants); ``fits`` the linear, PI and ASPI fits of every data set, by data set name."""
 
     identified: AspiParameters
     fit: IdentificationReport
     truth: AspiParameters
     sensor: Sensor
-    weight_errors: dict  # weight name -> relative error of the fit against the truth
+    weight_errors: Dict[str, float]  # weight name -> relative error against the truth
+    fits: Dict[str, Fits]
 
 
 def excitation(t, amplitude=6.0, decay=0.25, frequency=1.0):
@@ -83,32 +102,51 @@ def measure(fmus, v, step, tau=0.1, resolution=SENSOR_RESOLUTION, noise=NOISE_ST
                         progress=progress)
 
 
-def run(fmus, *, identified=None, stop_time=10.0, step=1e-3, tau=0.1, noise=NOISE_STD,
+def fit_all(dataset):
+    """Fit every structure of STRUCTURES to the data set's (v, x), with its dynamics: the
+    linear gain is a PI model without plays."""
+    models, reports = {}, {}
+    for key in STRUCTURES:
+        r = () if key == "linear" else dataset.r
+        structure = "aspi" if key == "aspi" else "pi"
+        models[key], reports[key] = identify(dataset.v, dataset.x, r, dataset.c,
+                                             dt=dataset.step, structure=structure)
+    return Fits(dataset, models, reports)
+
+
+def run(fmus, *, identification=None, stop_time=10.0, step=1e-3, tau=0.1, noise=NOISE_STD,
         resolution=SENSOR_RESOLUTION, seed=1, progress=None):
-    """Identify the actuator from co-simulated, sensed data (10 000 samples).
-    ``identified`` is ignored (this experiment produces it)."""
-    n = int(round(stop_time / step))
-    t = step * np.arange(n + 1)
-    v = excitation(t)
-    truth = paper_parameters()
-    meas = measure(fmus, v, step, tau=tau, resolution=resolution, noise=noise, seed=seed,
-                   progress=progress)
-    x = meas["plant.x"]
-    params, rep = identify(v, x, truth.r, truth.c, dt=step)
+    """Identify the actuators from sensed data: the paper's from a co-simulation (10 000
+    samples), the non-twin one from its shipped data set (when present). Every structure
+    is fitted to the same data. ``identification`` is ignored (this experiment makes it)."""
+    sensor = Sensor(resolution, noise, seed)
+    paper = paper_dataset(fmus, step=step, stop_time=stop_time, tau=tau, sensor=sensor,
+                          progress=progress)
+    datasets = [paper] + [d for d in (nontwin_dataset(),) if d is not None]
+    fits = {d.name: fit_all(d) for d in datasets}
+    truth, t, v, x = paper.truth, paper.time, paper.v, paper.x
+    params, rep = fits["paper"].models["aspi"], fits["paper"].reports["aspi"]
 
     # replay the identified model (and tau) in the FMU, ideal sensor, same excitation
     replay = measure(fmus, v, step, tau=rep.tau, resolution=0.0, noise=0.0, params=params,
                      progress=progress)
     e_replay = 100.0 * (x - replay["plant.x"]) / np.max(np.abs(x))
 
-    data = np.empty(n + 1, dtype=[("time", float), ("v", float), ("x", float),
-                                  ("u_true", float), ("u_model", float), ("x_model", float),
-                                  ("e_m", float), ("x_replay", float), ("e_replay", float)])
+    data = np.empty(len(t), dtype=[("time", float), ("v", float), ("x", float),
+                                   ("u_true", float), ("u_model", float), ("u_pi", float),
+                                   ("x_model", float), ("e_m", float), ("x_replay", float),
+                                   ("e_replay", float)])
     data["time"], data["v"], data["x"] = t, v, x
-    data["u_true"] = meas["plant.u"]
+    data["u_true"] = hysteresis(truth, v)
     data["u_model"] = hysteresis(params, v)
+    data["u_pi"] = hysteresis(fits["paper"].models["pi"], v)
     data["x_model"], data["e_m"] = rep.x_model, rep.e_m
     data["x_replay"], data["e_replay"] = replay["plant.x"], e_replay
+    runs = [Run("data", "identification data and fit", {"dataset": "paper"}, data)]
+    for name, f in fits.items():
+        if name != "paper":
+            runs.append(Run(f"data_{name}", f.dataset.label, {"dataset": name},
+                            _fit_series(f)))
 
     names, paper_vals, fitted = _weights(truth), _values(truth), _values(params)
     rel = np.abs(fitted - paper_vals) / np.maximum(np.abs(paper_vals), 1e-12)
@@ -121,6 +159,7 @@ def run(fmus, *, identified=None, stop_time=10.0, step=1e-3, tau=0.1, noise=NOIS
         Claim("model error |e_m| (eq. 87), ASPI fit", f"< {PAPER_MODEL_ERROR:g} %",
               f"{rep.model_error_percent:.2f} % (FMU replay {e_max_replay:.2f} %)",
               Kind.HARDWARE, None, "Fig. 11", "identification"),
+        _pi_versus_aspi(fits["paper"]),
         Claim("time constant tau", f"not given; recovered within {100 * TAU_TOLERANCE:g} % "
               f"of the plant's {tau:g} s", f"{rep.tau:.5g} s ({100 * (rep.tau / tau - 1):+.2f} %)",
               Kind.CHECK, bool(abs(rep.tau / tau - 1) <= TAU_TOLERANCE), "-", "identification"),
@@ -129,25 +168,68 @@ def run(fmus, *, identified=None, stop_time=10.0, step=1e-3, tau=0.1, noise=NOIS
               f"farthest); {', '.join(f'{nm} {100 * errors[nm]:.0f} %' for nm in TRADED)}; "
               f"p0 + sum q c = {slope_fit:.4f} vs {slope_paper:.4f} um/A (p0, q1, q2 trade)",
               Kind.CHECK, None, "Sec. 6.2", "identification_xv"),
-    ]
-    sensor = Sensor(resolution, noise, seed)
+    ] + [_pi_versus_aspi(f) for name, f in fits.items() if name != "paper"]
     result = IdentificationResult(
         name=NAME, title="Identification from sensed co-simulation data",
-        paper_figures="Figs 10-11", description=doc_body(__doc__),
-        runs=[Run("data", "identification data and fit", {"tau": tau, "step": step}, data)],
+        paper_figures="Figs 10-11", description=doc_body(__doc__), runs=runs,
         claims=claims, identified=params, fit=rep, truth=truth, sensor=sensor,
-        weight_errors=errors)
+        weight_errors=errors, fits=fits)
     result.figures = [Figure("identification", lambda: _draw_time(data)),
                       Figure("identification_xv", lambda: _draw_loops(data))]
-    result.tables = [_parameter_table(names, paper_vals, fitted, rel, rep)]
+    if len(fits) > 1:
+        result.figures.append(Figure("identification_datasets", lambda: _draw_fits(fits)))
+    result.tables = [_error_table(fits), _parameter_table(names, paper_vals, fitted, rel, rep)]
     result.notes = [
         f"Sensor: quantisation {resolution} µm, noise σ = {noise} µm (seed {seed}). "
         "The regressors of p0 (v itself) and of the shifts with c = 1.1 and 1.2 are nearly "
         "collinear, so noisy data trade p0, q1, q2 against each other (errors "
         + ", ".join(f"{nm} {100 * errors[nm]:.0f} %" for nm in TRADED)
         + "); their combined slope after a reversal, p0 + Σ q_j c_j, is well determined: "
-        f"paper {slope_paper:.4f}, identified {slope_fit:.4f} µm/A."]
+        f"paper {slope_paper:.4f}, identified {slope_fit:.4f} µm/A. Every other weight is "
+        f"within {math.ceil(1000 * rel[worst]) / 10:g} %."]
     return result
+
+
+def _pi_versus_aspi(f):
+    """The PI-versus-ASPI claim on one data set: on the paper's actuator the paper's case
+    (a symmetric PI model cannot describe the left-asymmetric loop) under its own model;
+    on another actuator information only."""
+    pi, aspi = f.error("pi"), f.error("aspi")
+    text = f"PI {pi:.2f} %, ASPI {aspi:.2f} % ({pi / aspi:.1f}x), linear {f.error('linear'):.1f} %"
+    what = f"model error (eq. 87), PI vs ASPI fit on the same data ({f.dataset.label})"
+    if f.dataset.name == "paper":
+        return Claim(what, "a symmetric PI model cannot describe the asymmetric loop; the "
+                     f"ASPI model can (Sec. 3, Fig. 2): PI >= {PI_OVER_ASPI:g}x ASPI, ASPI "
+                     f"< {ASPI_SELF_CONSISTENT:g} % on data of its own structure", text,
+                     Kind.PAPER, bool(pi >= PI_OVER_ASPI * aspi and aspi < ASPI_SELF_CONSISTENT),
+                     "Sec. 3", "identification_xv")
+    return Claim(what, "not given (the fitted structure differs from the actuator's)", text,
+                 Kind.CHECK, None, "-", "identification_datasets")
+
+
+def _fit_series(f):
+    d = f.dataset
+    arr = np.empty(len(d.time), dtype=[("time", float), ("v", float), ("x", float),
+                                       ("u_true", float)]
+                   + [(f"x_{k}", float) for k in STRUCTURES]
+                   + [(f"u_{k}", float) for k in STRUCTURES])
+    arr["time"], arr["v"], arr["x"] = d.time, d.v, d.x
+    arr["u_true"] = hysteresis(d.truth, d.v)
+    for k in STRUCTURES:
+        arr[f"x_{k}"] = f.reports[k].x_model
+        arr[f"u_{k}"] = hysteresis(f.models[k], d.v)
+    return arr
+
+
+def _error_table(fits):
+    rows = []
+    for f in fits.values():
+        rows.append((f.dataset.label, *(f"{f.error(k):.2f} %" for k in STRUCTURES),
+                     f"{f.reports['aspi'].tau:.4g} s (true {f.dataset.tau:g} s)",
+                     f"{len(f.dataset.r)} plays, {len(f.dataset.c)} shifts"))
+    return Table("Model error (eq. 87) of each structure fitted to the same sensed data:",
+                 ("data set", *(f"{label} fit" for label in STRUCTURES.values()),
+                  "tau (ASPI fit)", "fitted structure"), tuple(rows))
 
 
 def _weights(p):
@@ -199,10 +281,28 @@ def _draw_loops(d):
                "dynamic x against v (first-order lag)"))
     for a, (data, data_label, model, ylabel, title) in zip(ax, panels):
         a.plot(d["v"], d[data], lw=0.7, label=data_label)
-        a.plot(d["v"], d[model], lw=0.7, ls="--", label="identified model")
+        a.plot(d["v"], d[model], lw=0.7, ls="--", label="identified ASPI model")
+        if data == "u_true":
+            a.plot(d["v"], d["u_pi"], lw=0.7, ls=":", label="identified PI model")
         a.set_xlabel("current v (A)")
         a.set_ylabel(ylabel)
         a.set_title(title)
         legend_outside(a)
     fig.suptitle("Identification data")
+    return fig
+
+
+def _draw_fits(fits):
+    fig, ax = subplots(1, len(fits), figsize=(6.5 * len(fits), 5), squeeze=False)
+    for a, f in zip(ax[0], fits.values()):
+        d = f.dataset
+        a.plot(d.v, hysteresis(d.truth, d.v), lw=0.8, label="true actuator")
+        for k, ls in zip(STRUCTURES, (":", "-.", "--")):
+            a.plot(d.v, hysteresis(f.models[k], d.v), lw=0.8, ls=ls,
+                   label=f"{STRUCTURES[k]} fit ({f.error(k):.2f} %)")
+        a.set_xlabel("current v (A)")
+        a.set_ylabel("hysteresis output u (µm)")
+        a.set_title(f"{d.label}: quasi-static loops")
+        legend_outside(a)
+    fig.suptitle("Linear, PI and ASPI fits to the same sensed data (model error of eq. 87)")
     return fig

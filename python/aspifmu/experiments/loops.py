@@ -21,7 +21,7 @@ from ._common import ACTUATOR, actuator_start, open_system
 from ._plot import legend_outside, subplots
 from .result import Claim, ExperimentResult, Figure, Kind, Run, doc_body
 
-__all__ = ["run", "loop", "gap", "LoopsResult", "AMPLITUDES", "PAPER_GAP"]
+__all__ = ["run", "loop", "gap", "loop_gap", "LoopsResult", "AMPLITUDES", "PAPER_GAP"]
 
 NAME = "loops"
 AMPLITUDES = (3.0, 5.0, 8.0)
@@ -52,7 +52,12 @@ def second_period(result, frequency=1.0):
 
 def gap(result, amplitude, frequency=1.0, n_grid=801):
     """(v grid, gap(v)) of the second period's loop of ``loop``'s result."""
-    t, v, u = result["time"], result["plant.v"], result["plant.u"]
+    return loop_gap(result["time"], result["plant.v"], result["plant.u"], frequency, n_grid)
+
+
+def loop_gap(t, v, u, frequency=1.0, n_grid=801):
+    """(v grid, gap(v)) of the loop u(v) over the second period of v = B sin 2 pi f t
+    sampled at times t (which must cover 0 .. 2.25/f)."""
     eps = 1e-9 / frequency
     desc = (t >= 1.25 / frequency - eps) & (t <= 1.75 / frequency + eps)
     asc = (t >= 1.75 / frequency - eps) & (t <= 2.25 / frequency + eps)
@@ -65,8 +70,8 @@ def gap(result, amplitude, frequency=1.0, n_grid=801):
     return grid, u_desc - u_asc
 
 
-def run(fmus, *, identified=None, amplitudes=AMPLITUDES, step=1e-3, progress=None):
-    """Loops and gaps for each amplitude B0 (A); ``identified`` is not used."""
+def run(fmus, *, identification=None, amplitudes=AMPLITUDES, step=1e-3, progress=None):
+    """Loops and gaps for each amplitude B0 (A); ``identification`` is not used."""
     runs, claims, peaks = [], [], {}
     for b0 in amplitudes:
         res = loop(fmus, b0, step=step, progress=progress)
