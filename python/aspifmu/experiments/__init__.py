@@ -17,9 +17,9 @@ identified parameters become the controller's model in the "identified" variants
 from .result import Claim, ExperimentResult, Figure, Kind, Run, Table
 from . import identification, pi_versus_aspi, loops, compensation, closed_loop, comparison
 
-__all__ = ["run_all", "EXPERIMENTS", "ASSUMPTIONS", "Claim", "ExperimentResult", "Figure", "Kind", "Run",
-           "Table", "identification", "pi_versus_aspi", "loops", "compensation", "closed_loop",
-           "comparison"]
+__all__ = ["run_all", "EXPERIMENTS", "ASSUMPTIONS", "Claim", "ExperimentResult", "Figure",
+           "Kind", "Run", "Table", "identification", "pi_versus_aspi", "loops", "compensation",
+           "closed_loop", "comparison"]
 
 # what this reproduction assumes where the paper is silent (stated at the top of the report)
 ASSUMPTIONS = (

@@ -18,7 +18,8 @@ the first period (the virgin curve and the filter's start).
 
 Closed loop (mode 1, the paper's gains and funnel, x_d = A sin t): each compensator
 inside the adaptive loop, and the ASPI inverse with adaptation switched off
-(etaZeta = GammaA = etaD = 0). Each row gives the error over the last 5 s, the number of
+(etaZeta = GammaA = etaD = 0). Each row gives the error over the last 5 s (the data set's
+window), the number of
 funnel re-initialisations (``funnelResets``; derived from ``inFunnel`` when the controller
 has no such output) and the time of the first funnel exit, so that a recovered exit is
 not hidden by an error measured after the transient.
@@ -47,7 +48,6 @@ COMPENSATORS = {"linear": "none (linear gain)", "pi": "PI inverse", "aspi": "ASP
                 "exact": "exact inverse"}
 ADAPTATION_OFF = {"etaZeta": 0.0, "GammaA": 0.0, "etaD": 0.0}
 OPEN_LOOP_STEP = 1e-3     # s
-CLOSED_LOOP_WINDOW = 5.0  # s, the error is taken over the last seconds of a closed loop
 ASPI_GAIN = 5.0           # the ASPI inverse's open-loop error at most 1/5 of the others'
 
 
@@ -159,11 +159,14 @@ def closed_loop(fmus, dataset, model, adaptation=True, progress=None):
     return out
 
 
-def _closed_loop_metrics(track):
-    late = track["time"] >= track["time"][-1] - CLOSED_LOOP_WINDOW
+def _closed_loop_metrics(track, window):
+    late = track["time"] >= track["time"][-1] - window
     e = track["e"][late]
-    outside = ~(track["inFunnel"].astype(bool) & (track["e"] > track["funnelLow"])
-                & (track["e"] < track["funnelUp"]))
+    # an exit shows as the error outside the bounds, inFunnel false, or a re-initialisation
+    # (a controller that re-initialises at once may never report inFunnel false)
+    outside = (~(track["inFunnel"].astype(bool) & (track["e"] > track["funnelLow"])
+                 & (track["e"] < track["funnelUp"]))
+               | (np.diff(np.r_[0.0, track["funnelResets"]]) > 0))
     first = float(track["time"][np.argmax(outside)]) if np.any(outside) else None
     return {"max": float(np.max(np.abs(e))), "rms": float(np.sqrt(np.mean(e ** 2))),
             "resets": int(track["funnelResets"][-1]), "first_exit": first}
@@ -197,8 +200,9 @@ def run(fmus, *, identification=None, progress=None):
         for key, model, adapt in variants:
             track = closed_loop(fmus, ds, model, adaptation=adapt, progress=progress)
             runs.append(Run(f"{name}_closed_{key}", f"{ds.label}: {_variant_label(key)}",
-                            {"dataset": name, "part": "closed", "compensator": key}, track))
-            cm[key] = _closed_loop_metrics(track)
+                            {"dataset": name, "part": "closed", "compensator": key,
+                             "window": float(ds.closed_loop["window"])}, track))
+            cm[key] = _closed_loop_metrics(track, float(ds.closed_loop["window"]))
     result = ComparisonResult(name=NAME, title="Compensators compared: none, PI, ASPI, exact",
                               paper_figures="Secs 3, 5", description=doc_body(__doc__),
                               runs=runs, open_loop=open_metrics, closed_loop=closed_metrics)
@@ -231,7 +235,7 @@ def _claims(ds, om, cm):
             f"({u['linear'] / u['aspi']:.0f}x), exact {u['exact']:.1g} um")
     what = f"open loop on u, ASPI inverse vs PI inverse and linear gain ({ds.label})"
     adaptive = {c: cm[c]["max"] for c in COMPENSATORS}
-    masked = (f"max |e| over the last {CLOSED_LOOP_WINDOW:g} s: linear "
+    masked = (f"max |e| over the last {ds.closed_loop['window']:g} s: linear "
               f"{adaptive['linear']:.3f}, PI {adaptive['pi']:.3f}, ASPI {adaptive['aspi']:.3f}, "
               f"exact {adaptive['exact']:.3f} um; adaptation off: funnel exit "
               + _exit_text(cm["aspi_fixed"]))
@@ -265,7 +269,7 @@ def _tables(ds, om, cm):
                   _exit_text(m)) for k, m in cm.items())
     closed_table = Table(f"Closed loop, {ds.label}: x_d = {cl['amplitude']:g} sin "
                          f"{cl['omega']:g}t µm, x(0) = {cl['x0']:g} µm, error over the last "
-                         f"{CLOSED_LOOP_WINDOW:g} s of {cl['stop_time']:g} s (µm):",
+                         f"{cl['window']:g} s of {cl['stop_time']:g} s (µm):",
                          ("compensator", "max |e|", "RMS e", "funnelResets",
                           "first funnel exit"), rows)
     return [open_table, closed_table]
@@ -284,7 +288,7 @@ def _summary(ds, om, cm):
             f"against the reference through the plant's dynamics, {x['aspi']:.2g}, "
             f"{x['pi']:.2g} and {x['linear']:.2g} µm. Inside the adaptive loop the same "
             f"compensators leave {e['aspi']:.3f}, {e['pi']:.3f} and {e['linear']:.3f} µm "
-            f"over the last {CLOSED_LOOP_WINDOW:g} s: ")
+            f"over the last {ds.closed_loop['window']:g} s: ")
     if closed_ratio < open_ratio / 2:
         text += (f"the linear gain's error is {closed_ratio:.1f} times the ASPI inverse's "
                  f"instead of {open_ratio:.0f} times, i.e. the adaptive loop masks most of "
@@ -302,7 +306,7 @@ def _summary(ds, om, cm):
     text += ("With adaptation switched off the ASPI inverse alone "
              + ("keeps the funnel" if fixed["first_exit"] is None else
                 f"leaves the funnel at {fixed['first_exit']:.2f} s")
-             + f" (max |e| {fixed['max']:.3f} µm over the last {CLOSED_LOOP_WINDOW:g} s): "
+             + f" (max |e| {fixed['max']:.3f} µm over the last {ds.closed_loop['window']:g} s): "
              "the adaptation, not the inverse, holds the prescribed performance.")
     return text
 
@@ -339,9 +343,11 @@ def _draw_closed(result, sets):
     for row, name in zip(ax, sets):
         runs = result.runs_where(dataset=name, part="closed")
         d = runs[0].result
-        late_from = d["time"][-1] - CLOSED_LOOP_WINDOW
+        window = float(runs[0].parameters["window"])
+        late_from = d["time"][-1] - window
         for j, a in enumerate(row):
-            shown = runs if j == 0 else [r for r in runs if r.parameters["compensator"] != "aspi_fixed"]
+            shown = runs if j == 0 else [r for r in runs
+                                         if r.parameters["compensator"] != "aspi_fixed"]
             m = d["time"] >= (0.0 if j == 0 else late_from)
             for r in shown:
                 key = r.parameters["compensator"]
@@ -354,7 +360,7 @@ def _draw_closed(result, sets):
             a.set_xlabel("time t (s)")
             a.set_ylabel("tracking error e (µm)")
             a.set_title(runs[0].label.split(":")[0] + (": whole run" if j == 0 else
-                                                       f": last {CLOSED_LOOP_WINDOW:g} s"))
+                                                       f": last {window:g} s"))
             legend_outside(a)
     fig.suptitle("Closed loop: each compensator inside the adaptive loop")
     return fig

@@ -51,8 +51,9 @@ class DataSet:
     r, c:         thresholds and slopes the fits use
     v_limits:     current limits (A) of a compensator for this actuator
     amplitudes:   the two sine amplitudes (um) of the comparison's open loop
-    closed_loop:  closed-loop settings: step (s), stop time (s), reference amplitude (um)
-                  and angular frequency (rad/s), x0 (um), extra controller start values
+    closed_loop:  closed-loop settings: step (s), stop time (s), window (s: the error is
+                  taken over the last window), reference amplitude (um) and angular
+                  frequency (rad/s), x0 (um), extra controller start values
     """
 
     name: str
@@ -97,8 +98,8 @@ def paper_dataset(fmus, step=1e-3, stop_time=10.0, tau=0.1, sensor=None, progres
         name="paper", label="the paper's actuator", truth=truth, tau=tau, sensor=sensor,
         step=step, time=t, v=v, x=np.asarray(meas["plant.x"]),
         r=tuple(truth.r), c=tuple(truth.c), v_limits=(-6.0, 6.0), amplitudes=(5.0, 10.0),
-        closed_loop={"step": 1e-3, "stop_time": 15.0, "amplitude": 5.0, "omega": 1.0,
-                     "x0": 1.8, "controller": {}})
+        closed_loop={"step": 1e-3, "stop_time": 15.0, "window": 5.0, "amplitude": 5.0,
+                     "omega": 1.0, "x0": 1.8, "controller": {}})
 
 
 def nontwin_dataset(directory: Optional[Path] = None):
@@ -127,5 +128,5 @@ def nontwin_dataset(directory: Optional[Path] = None):
                       int(recorded["seed"])),
         step=uniform_sample_time(time), time=time, v=v, x=x,
         r=tuple(structure.r), c=tuple(structure.c), v_limits=(lo, hi), amplitudes=amplitudes,
-        closed_loop={"step": 1e-3, "stop_time": 15.0, "amplitude": amplitudes[0],
-                     "omega": 1.0, "x0": 0.0, "controller": {}})
+        closed_loop={"step": 1e-3, "stop_time": 15.0, "window": 5.0,
+                     "amplitude": amplitudes[0], "omega": 1.0, "x0": 0.0, "controller": {}})
