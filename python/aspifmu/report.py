@@ -77,7 +77,7 @@ def write_figures(result, out_dir, fmt="png"):
         import matplotlib.pyplot as plt  # after draw(), which chose the Agg backend
         name = _figure_file(figure.name, fmt)
         try:
-            fig.savefig(Path(out_dir) / name, dpi=_DPI, bbox_inches="tight", format=fmt)
+            fig.savefig(Path(out_dir) / name, dpi=_DPI, format=fmt)
         finally:
             plt.close(fig)
         names.append(name)

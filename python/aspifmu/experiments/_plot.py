@@ -14,8 +14,8 @@ def pyplot():
 
 
 def legend_outside(ax, **kw):
-    """The legend to the right of the axes, so that it never covers data (the report
-    saves figures with bbox_inches='tight', which keeps it inside the file)."""
+    """The legend to the right of the axes, so that it never covers data (the constrained
+    layout of ``subplots`` makes room for it inside the figure)."""
     kw.setdefault("fontsize", 8)
     return ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0, **kw)
 
