@@ -198,6 +198,16 @@ def test_simulate_progress_flag_shows_the_bar(fmu_dir, tmp_path, capsys):
     assert "co-simulation" in capsys.readouterr().err  # tqdm's bar, on stderr
 
 
+def test_simulate_realtime_flag_paces_the_run_and_reports_it(fmu_dir, tmp_path, capsys):
+    import time
+    t0 = time.perf_counter()
+    assert main(["simulate", "--stop-time", "0.2", "--realtime", "--fmu-dir", fmu_dir,
+                 "--out", str(tmp_path / "rt.csv")]) == 0
+    assert time.perf_counter() - t0 >= 0.2          # paced: not faster than wall-clock time
+    out = capsys.readouterr().out
+    assert "real time: loop 0.2" in out and "of 200 steps started more than h/2 late" in out
+
+
 def test_version_flag_prints_the_package_version(capsys):
     import aspifmu
     with pytest.raises(SystemExit) as exc:

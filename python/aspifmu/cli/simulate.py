@@ -45,6 +45,9 @@ def add_parser(subparsers):
     s.add_argument("--seed", type=int, default=1, help="noise seed (default 1)")
     s.add_argument("--fmu-dir", default="build/fmus", help="where the FMUs are built (default build/fmus)")
     s.add_argument("--out", default="simulation.csv", help="result CSV (default simulation.csv)")
+    s.add_argument("--realtime", action="store_true",
+                   help="pace the run to wall-clock time (hardware in the loop) and print "
+                        "its deadline misses and lateness")
     s.add_argument("--progress", action="store_true",
                    help="always show a progress bar (default: on a terminal, for runs longer than about 3 s)")
     s.set_defaults(func=run)
@@ -64,12 +67,13 @@ def run(args):
     freq = args.frequency
     if freq is None:
         freq = 1.0 / (2 * math.pi) if args.mode == 1 else 1.0
+    stats = {}
     res, track = closed_loop(
         fmus, stop_time=args.stop_time, step=args.step, tau=args.tau, x0=args.x0,
         controller_params=controller_params, resolution=args.resolution, noise=args.noise, seed=args.seed,
         amplitude=args.amplitude, frequency=freq, algorithm=args.algorithm,
         weight_scale=args.weight_scale, mode=args.mode,
-        progress=True if args.progress else None)
+        progress=True if args.progress else None, realtime=args.realtime, stats=stats)
     write_csv(res, args.out)
     window = min(5.0, args.stop_time)
     late = track["time"] >= args.stop_time - window - 0.5 * args.step
@@ -80,5 +84,10 @@ def run(args):
           f"max |u - ud| {residual:.3g} um, "
           f"max |v| {np.max(np.abs(track['v'])):.3g} A, "
           f"in funnel: {'yes' if np.all(track['inFunnel']) else 'no'}")
+    if args.realtime:
+        print(f"real time: loop {stats['loop_time']:.4f} s for {args.stop_time:g} s, "
+              f"{stats['deadline_misses']} of {stats['steps']} steps started more than "
+              f"h/2 late, lateness max {stats['lateness_max'] * 1e6:.0f} us, "
+              f"p99 {stats['lateness_p99'] * 1e6:.0f} us")
     print(f"result written to {args.out}")
     return 0

@@ -43,13 +43,13 @@ V_LIMIT = 6.0              # A
 def closed_loop(fmus, stop_time=45.0, step=1e-3, tau=0.1, x0=1.8, controller_params=None,
                 resolution=0.0, noise=0.0, seed=1, amplitude=5.0, frequency=None,
                 algorithm="gauss-seidel", controller=None, weight_scale=1.0, mode=1,
-                progress=None):
+                progress=None, realtime=False, stats=None):
     """One closed-loop co-simulation (mode 1; mode 0 runs the compensator alone, which
     ignores the fed-back x). controller_params: the controller's AspiParameters (None: its
     default, the actuator's; ``model=`` is its deprecated spelling); weight_scale scales the
     *actuator's* true weights (model mismatch); frequency: of xd = A sin(w t) in Hz (None:
-    w = 1 rad/s as in the paper); controller: extra controller start values. Returns
-    (cosim result, tracking array)."""
+    w = 1 rad/s as in the paper); controller: extra controller start values; realtime,
+    stats: as for ``aspifmu.cosim.simulate``. Returns (cosim result, tracking array)."""
     from .. import paper_parameters
 
     w = 1.0 if frequency is None else 2 * np.pi * frequency
@@ -69,7 +69,8 @@ def closed_loop(fmus, stop_time=45.0, step=1e-3, tau=0.1, x0=1.8, controller_par
         system.connect("controller.v", "plant.v")
         system.set_input("controller.xd", lambda t: amplitude * np.sin(w * t))
         system.set_input("controller.dxd", lambda t: amplitude * w * np.cos(w * t))
-        res = simulate(system, stop_time, step, algorithm=algorithm, progress=progress)
+        res = simulate(system, stop_time, step, algorithm=algorithm, progress=progress,
+                       realtime=realtime, stats=stats)
     t = res["time"]
     track = np.empty(len(t) - 1, dtype=[
         ("time", float), ("x", float), ("xd", float), ("e", float), ("e_controller", float),
