@@ -1,0 +1,48 @@
+"""Identification times (quasi-static and with the tau search) with the BLAS thread count
+the fit ran with."""
+from __future__ import annotations
+
+from typing import Dict
+
+import numpy as np
+
+from .. import _core, hysteresis, identify
+from ..params import AspiParameters
+from .timing import min_time
+
+__all__ = ["excitation", "bench_identification"]
+
+
+def excitation(n: int, dt: float) -> np.ndarray:
+    """An amplitude-decreasing 1 Hz sine of n samples (A)."""
+    t = np.arange(n) * dt
+    return 6.0 * np.exp(-0.25 * t / (n * dt / 10.0)) * np.sin(2 * np.pi * t)
+
+
+def _blas_threads() -> str:
+    try:
+        from threadpoolctl import threadpool_info
+    except ImportError:  # pragma: no cover - a dependency
+        return "unknown"
+    pools = [f"{i.get('internal_api', '?')} {i.get('num_threads', '?')}"
+             for i in threadpool_info() if i.get("user_api") == "blas"]
+    return ", ".join(pools) or "no BLAS pool found"
+
+
+def bench_identification(prm: AspiParameters, sizes, repeat: int, p) -> Dict[str, float]:
+    """identify() on each sample count of sizes, quasi-static and with dt (tau search),
+    on a first-order-lagged (tau = 0.1 s) response of the paper model."""
+    f: Dict[str, float] = {}
+    p(f"Identification (aspifmu.identify, paper model, r and c given); minimum of {repeat} "
+      f"runs; BLAS threads available: {_blas_threads()}")
+    for n in sizes:
+        dt = 1e-4
+        v = excitation(n, dt)
+        x = _core.filter_first_order(dt, 0.1, 0.0, hysteresis(prm, v))
+        u = hysteresis(prm, v)
+        f[f"identify_quasi_static_{n}_s"] = min_time(lambda: identify(v, u, prm.r, prm.c), repeat)
+        f[f"identify_with_dt_{n}_s"] = min_time(
+            lambda: identify(v, x, prm.r, prm.c, dt=dt), repeat)
+        p(f"  {n:>9d} samples: quasi-static {f[f'identify_quasi_static_{n}_s'] * 1e3:9.1f} ms, "
+          f"with dt (tau search) {f[f'identify_with_dt_{n}_s'] * 1e3:9.1f} ms")
+    return f
