@@ -1,4 +1,4 @@
-"""The analytic compensation error of MODEL.md section 5 against simulation."""
+"""The analytic compensation error of docs/model.md §5 against simulation."""
 import numpy as np
 import pytest
 
@@ -41,7 +41,7 @@ def test_formula_equals_simulation_under_random_mismatch(seed):
     assert np.max(np.abs(ce.e_simulated)) > 1e-3  # the mismatch really leaves an error
     np.testing.assert_allclose(ce.e, ce.e_simulated, rtol=0, atol=1e-10)
     assert ce.max_discrepancy <= 1e-10
-    # phi of section 5
+    # phi of docs/model.md §5
     S = true.p0 + np.concatenate(([0.0], np.cumsum(true.p)))
     S_hat = model.p0 + np.concatenate(([0.0], np.cumsum(model.p)))
     assert ce.phi_slope_0 == pytest.approx(true.p0 / model.p0, rel=1e-14)

@@ -8,7 +8,7 @@ from aspifmu import AspiParameters, _core, hysteresis, paper_parameters, pi_inve
 
 
 def pi_part(prm):
-    """The PI part of a model alone (no shifts, g = 0): P of MODEL.md section 3."""
+    """The PI part of a model alone (no shifts, g = 0): P of docs/model.md §3."""
     return AspiParameters(p0=prm.p0, p=prm.p, r=prm.r, q=[], c=[], g1=0.0, g2=0.0, R1=prm.R1)
 
 
@@ -120,7 +120,7 @@ def test_first_order_filter_convention_and_columns():
                                rtol=1e-12)
 
 
-# -- the analytic PI inverse (MODEL.md section 3) --------------------------------------
+# -- the analytic PI inverse (docs/model.md §3) --------------------------------------
 
 def test_pi_inverse_reproduces_the_papers_printed_values():
     p0_inv, p_inv, r_inv = pi_inverse(paper_parameters())

@@ -1,4 +1,4 @@
-"""The exact per-step ASPI inverse (MODEL.md section 4) through aspifmu.inverse_hysteresis."""
+"""The exact per-step ASPI inverse (docs/model.md §4) through aspifmu.inverse_hysteresis."""
 import numpy as np
 import pytest
 
@@ -95,7 +95,7 @@ def test_out_of_reach_targets_clamp_inside_the_bracket_with_residual():
 
 
 def test_non_monotone_bracket_stays_inside_and_reports_residual():
-    # the paper model decreases after a reversal above 6.41 A (MODEL.md section 2)
+    # the paper model decreases after a reversal above 6.41 A (docs/model.md §2)
     prm = paper_parameters()
     t = np.arange(0, 3.0, 1e-3)
     ud = 12.0 * np.sin(2 * np.pi * t) + 2.0

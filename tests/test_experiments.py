@@ -1,4 +1,4 @@
-"""The experiments of MODEL.md section 9 as co-simulations of the FMUs: the physics each
+"""The experiments of docs/model.md §9 as co-simulations of the FMUs: the physics each
 one must show (the same claims the report holds them to)."""
 import numpy as np
 import pytest

@@ -20,7 +20,7 @@ from fmu_harness import Slave, fmi2Error, fmi2Warning
 
 CTRL, ACT = "AspiController", "AspiActuator"
 
-# paper's closed-loop experiment (MODEL.md section 8)
+# paper's closed-loop experiment (docs/model.md §8)
 RHO0, RHOINF, LAMBDA, MLOW, MUP = 1.0, 0.07, 1.0, -10.0, 10.0
 PAPER_ERROR = 0.45  # um, the paper's steady error
 V_LIMIT = 6.0  # A
@@ -317,7 +317,7 @@ def test_mode1_closed_loop_stays_in_the_funnel(unzipped, case):
 
 @pytest.mark.parametrize("tau", [0.3, 0.03, 0.01])
 def test_mode1_projection_keeps_the_paper_gains_in_the_funnel_for_other_tau(unzipped, tau):
-    """MODEL.md section 7: without bounds the paper's gains leave the funnel for tau of
+    """docs/model.md §7: without bounds the paper's gains leave the funnel for tau of
     10-30 ms (zetaHat turns negative at 1 ms). With the projection they stay inside (larger
     steady error for fast actuators)."""
     r = paper_closed_loop(unzipped, 1e-3, {"tau": tau})
@@ -544,10 +544,10 @@ def test_corrupted_serialized_states_are_refused(fmus, run_child):
     assert out["extended"] == fmi2Error and out["foreign"] == fmi2Error
 
 
-# -------------------------------------------------- the law, checked against §8 -----
+# -------------------------------------------------- the law, checked against docs/model.md §8
 
 def test_outputs_follow_the_law_of_model_md_section_8(unzipped):
-    """Independent check of the implemented law (signs and r1 factors of MODEL.md section 8)
+    """Independent check of the implemented law (signs and r1 factors of docs/model.md §8)
     from the FMU's outputs: u_d at each sample and the exact held-right-hand-side update of
     the estimates between samples, with the projection."""
     h = 1e-3

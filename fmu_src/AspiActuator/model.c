@@ -1,6 +1,6 @@
 /* model.c of the AspiActuator FMU: the magnetostrictive actuator of Li, Su, Chen (2014)
- * as a plant: ASPI hysteresis u = Pi[v] (MODEL.md section 2), first-order dynamics
- * tau dx/dt = -x + u discretised exactly (section 7), and the sensor (sensor.h).
+ * as a plant: ASPI hysteresis u = Pi[v] (docs/model.md §2), first-order dynamics
+ * tau dx/dt = -x + u discretised exactly (docs/model.md §7), and the sensor (sensor.h).
  *
  * Timing convention (zero-order hold, outputs are samples at the communication points):
  * - After fmi2ExitInitializationMode at t0: the memory has moved from 0 to the start
@@ -42,7 +42,7 @@ typedef struct {
 } ActuatorData;
 
 #define MODEL_DATA ActuatorData
-/* Defaults: the identified actuator of the paper (MODEL.md section 2), tau = 0.1 s.
+/* Defaults: the identified actuator of the paper (docs/model.md §2), tau = 0.1 s.
  * tests/test_fmu_actuator.py checks them against aspi_params_paper(). */
 static const ModelVariable variables[] = {
     REAL_INPUT("v", v, 0, 0.0, "A", "coil current, held over each step"),

@@ -1,6 +1,6 @@
 /* model.c of the AspiController FMU: the exact inverse compensator v = Pi^-1[u_d] of the
- * estimated ASPI model (MODEL.md section 4) and the prescribed performance adaptive law
- * (section 8, ppc.h), behind the glue's model interface (model.h).
+ * estimated ASPI model (docs/model.md §4) and the prescribed performance adaptive law
+ * (docs/model.md §8, ppc.h), behind the glue's model interface (model.h).
  *
  * Timing (sampled data): doStep(t, h) reads the inputs x, xd, dxd as samples at t,
  * computes u_d and v = Pi^-1[u_d] for the step [t, t + h), exposes them as outputs after
@@ -65,10 +65,10 @@ static const ModelVariable variables[] = {
     INTEGER_PARAMETER("mode", mode, 0, 1.0,
                       "0 = compensator only (v = Pi^-1[xd]), 1 = prescribed performance adaptive control"),
 
-    /* the estimated model Pi^, default: the identified actuator (MODEL.md section 2) */
+    /* the estimated model Pi^, default: the identified actuator (docs/model.md §2) */
     ASPI_MODEL_VARIABLES(est, "estimated model: "),
 
-    /* the controller (MODEL.md section 8; the paper's experiment values) */
+    /* the controller (docs/model.md §8; the paper's experiment values) */
     REAL_PARAMETER("vMin", ppc.vMin, 600, -6.0, "A", "lower current limit of the inverse"),
     REAL_PARAMETER("vMax", ppc.vMax, 601, 6.0, "A", "upper current limit of the inverse"),
     REAL_PARAMETER("k1", ppc.k1, 602, 45.0, "1/s", "feedback gain k1"),

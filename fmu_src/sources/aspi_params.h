@@ -1,4 +1,4 @@
-/* aspi_params.h: the parameters of one ASPI hysteresis model (MODEL.md section 2)
+/* aspi_params.h: the parameters of one ASPI hysteresis model (docs/model.md §2)
  * and their validation. Plain data, no pointers, so that it can sit inside an FMU
  * instance and be serialised with it. */
 #ifndef ASPI_PARAMS_H
@@ -27,7 +27,7 @@ typedef struct {
  * Entries beyond nPlay/nShift are ignored. */
 int aspi_params_check(const AspiParams *prm, char *msg, size_t msg_size);
 
-/* Fills prm with the identified actuator of the paper (MODEL.md section 2). */
+/* Fills prm with the identified actuator of the paper (docs/model.md §2). */
 void aspi_params_paper(AspiParams *prm);
 
 #endif

@@ -7,7 +7,7 @@
  * of the model data struct MODEL_DATA; WHAT prefixes every description. Value references:
  * p0 100, p[i] 100 + i, r[i] 200 + i, q[j] 300 + j, c[j] 400 + j, g1 500, g2 501, R1 502
  * (Real), nPlay 1, nShift 2 (Integer). Defaults: the identified actuator of the paper
- * (MODEL.md section 2), checked against aspi_params_paper() by the tests. */
+ * (docs/model.md §2), checked against aspi_params_paper() by the tests. */
 #ifndef ASPI_VARIABLES_H
 #define ASPI_VARIABLES_H
 

@@ -1,5 +1,5 @@
 /* dynamics.h: the exact zero-order-hold discretisation of tau dx/dt = -x + u
- * (MODEL.md section 7), shared by the actuator FMU and the identification. */
+ * (docs/model.md §7), shared by the actuator FMU and the identification. */
 #ifndef ASPI_DYNAMICS_H
 #define ASPI_DYNAMICS_H
 

@@ -1,4 +1,4 @@
-/* hysteresis.c: the ASPI model Pi[v] = p0 v + sum p_i F_ri[v] + H[v] (MODEL.md section 2).
+/* hysteresis.c: the ASPI model Pi[v] = p0 v + sum p_i F_ri[v] + H[v] (docs/model.md §2).
  *
  * One internal routine evaluates Pi_k(v) with the memory frozen, optionally its right
  * derivative and optionally the memory it would move to; eval, slope and commit all go

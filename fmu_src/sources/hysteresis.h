@@ -1,4 +1,4 @@
-/* hysteresis.h: play and shift operators and the ASPI model (MODEL.md sections 1, 2).
+/* hysteresis.h: play and shift operators and the ASPI model (docs/model.md §1, §2).
  *
  * The model is split into its memory (play and shift states) and pure functions:
  * "evaluate with frozen memory" gives Pi_k(v), the scalar function the exact inverse
@@ -50,7 +50,7 @@ double aspi_eval_shift_part(const AspiParams *prm, const AspiMemory *mem, double
 /* Moves the memory to v and returns Pi[v] (= aspi_eval at v before the move). */
 double aspi_commit(const AspiParams *prm, AspiMemory *mem, double v);
 
-/* Regressor row of MODEL.md section 6 at the committed memory (call after
+/* Regressor row of docs/model.md §6 at the committed memory (call after
  * aspi_commit(prm, mem, v)): out = [v, F_r1..F_rn, Psi_c1..Psi_cm, -v^2, 1],
  * length 1 + nPlay + nShift + 2. Returns that length. */
 int aspi_regressors(const AspiParams *prm, const AspiMemory *mem, double v, double *out);

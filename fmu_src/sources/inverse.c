@@ -1,5 +1,5 @@
-/* inverse.c: the analytic PI inverse (MODEL.md section 3) and the exact per-step ASPI
- * inverse (section 4).
+/* inverse.c: the analytic PI inverse (docs/model.md §3) and the exact per-step ASPI
+ * inverse (docs/model.md §4).
  *
  * Why a bracketed Newton on Pi_k: with the memory of the previous step frozen, Pi_k(v)
  * is continuous and piecewise linear plus quadratic, so a Newton step taken on the
@@ -8,7 +8,7 @@
  * bracket and replaced by bisection when it leaves the bracket or stalls, so the
  * iteration count is bounded by ASPI_INVERSE_MAX_ITER whatever the input. Typical
  * steps need 2-4 evaluations of Pi_k. A fixed-point iteration v <- P^-1[u_d - H(v)]
- * would diverge after reversals (MODEL.md section 4); this solver does not iterate
+ * would diverge after reversals (docs/model.md §4); this solver does not iterate
  * on H at all.
  *
  * Out of reach / non-monotone models: the solver only trusts a sign change of

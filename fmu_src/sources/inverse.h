@@ -1,5 +1,5 @@
-/* inverse.h: the analytic PI inverse (MODEL.md section 3) and the exact per-step
- * ASPI inverse v = Pi^-1[u_d] (section 4). */
+/* inverse.h: the analytic PI inverse (docs/model.md §3) and the exact per-step
+ * ASPI inverse v = Pi^-1[u_d] (docs/model.md §4). */
 #ifndef ASPI_INVERSE_H
 #define ASPI_INVERSE_H
 

@@ -1,4 +1,4 @@
-/* ppc.c: the prescribed performance adaptive law (see ppc.h and MODEL.md section 8). */
+/* ppc.c: the prescribed performance adaptive law (see ppc.h and docs/model.md §8). */
 #include "ppc.h"
 
 #include <math.h>

@@ -1,4 +1,4 @@
-/* ppc.h: the prescribed performance adaptive law for n = 1 (MODEL.md section 8), as a
+/* ppc.h: the prescribed performance adaptive law for n = 1 (docs/model.md §8), as a
  * sampled-data controller: evaluate the law at a sample time, then integrate the three
  * adaptation laws over the communication step.
  *

@@ -1,4 +1,4 @@
-/* sensor.h: the displacement sensor of the experiment (MODEL.md section 7): the true x
+/* sensor.h: the displacement sensor of the experiment (docs/model.md §7): the true x
  * plus seeded Gaussian noise, quantised to the sensor's resolution,
  *     x_meas = Q(x + noiseStd * n_k),   Q(y) = res * round(y / res)   (res = 0: Q(y) = y),
  * (Q(y) = y where |y / res| >= 2^52: the step is below the resolution of y as a double),

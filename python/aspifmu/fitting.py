@@ -1,4 +1,4 @@
-"""Identification of the ASPI model from (v, x) data (MODEL.md section 6).
+"""Identification of the ASPI model from (v, x) data (docs/model.md §6).
 
 Regressor columns C = [v, F_r1[v]..F_rn[v], Psi_c1[v]..Psi_cm[v], -v^2, 1] come from the
 C core; the weights Lambda = [p0, p1..pn, q1..qm, g1, g2] >= 0 solve a non-negative least
@@ -6,7 +6,7 @@ squares problem (scipy.optimize.nnls), exact while the saturation is inactive (R
 is kept fixed, as in the paper).
 
 With the sample time dt, the data are taken to have passed through the actuator's
-first-order dynamics tau x' = -x + u (section 7): x = sum_j Lambda_j G_tau[C_j] +
+first-order dynamics tau x' = -x + u (docs/model.md §7): x = sum_j Lambda_j G_tau[C_j] +
 x0 e^{-t/tau}, where G_tau is the C core's exact discretisation with the actuator FMU's
 convention (y[0] = x0, y[i] = step(y[i-1], u[i-1])). For fixed tau this is still NNLS in
 Lambda (the unknown x0 enters as two columns +-e^{-t/tau}, or is subtracted when given);

@@ -1,7 +1,7 @@
-"""The ASPI model as series functions (MODEL.md sections 2-5), all computed by the C core.
+"""The ASPI model as series functions (docs/model.md §2-5), all computed by the C core.
 
 hysteresis, inverse_hysteresis, pi_inverse and pi_operator are thin checks around
-aspifmu._core; compensation_error assembles the analytic formula of section 5 from
+aspifmu._core; compensation_error assembles the analytic formula of docs/model.md §5 from
 C-core series (inverse, H part, stop operators) and compares it with the simulation.
 """
 from __future__ import annotations
@@ -58,7 +58,7 @@ def _bracket(v_min: float, v_max: float) -> Tuple[float, float]:
 
 
 def hysteresis(params: AspiParameters, v) -> np.ndarray:
-    """Pi[v] of MODEL.md section 2 for the input series v (memories start at 0)."""
+    """Pi[v] of docs/model.md §2 for the input series v (memories start at 0)."""
     return _core.hysteresis(_params(params).core(), _series(v, "v"))
 
 
@@ -76,7 +76,7 @@ class InverseResult(NamedTuple):
 
 def inverse_hysteresis_detail(params: AspiParameters, ud, v_min: float = -6.0,
                               v_max: float = 6.0) -> InverseResult:
-    """v = Pi^-1[u_d] step by step (MODEL.md section 4) with the per-sample residual,
+    """v = Pi^-1[u_d] step by step (docs/model.md §4) with the per-sample residual,
     status and iteration count. An out-of-reach u_d gives the bound nearest the target
     (status INV_BELOW / INV_ABOVE) and its residual; nothing is ever NaN."""
     v_min, v_max = _bracket(v_min, v_max)
@@ -96,7 +96,7 @@ def inverse_hysteresis(params: AspiParameters, ud, v_min: float = -6.0, v_max: f
 
 
 def pi_inverse(params: AspiParameters) -> Tuple[float, np.ndarray, np.ndarray]:
-    """(p0_inv, p_inv, r_inv) of the analytic PI inverse (MODEL.md section 3)."""
+    """(p0_inv, p_inv, r_inv) of the analytic PI inverse (docs/model.md §3)."""
     return _core.pi_inverse(_params(params).core())
 
 
@@ -119,7 +119,7 @@ def pi_operator(p0: float, p, r, v) -> np.ndarray:
 
 @dataclass(frozen=True)
 class CompensationError:
-    """Open-loop compensation error of MODEL.md section 5 for v = Pi_hat^-1[u_d], u = Pi[v].
+    """Open-loop compensation error of docs/model.md §5 for v = Pi_hat^-1[u_d], u = Pi[v].
 
     e:            (1 - phi'(Lambda)) u_d + d_b, the analytic formula
     e_simulated:  u_d - Pi[Pi_hat^-1[u_d]], by simulation through the C core
@@ -166,7 +166,7 @@ class CompensationError:
 def compensation_error(true_params: AspiParameters, model_params: AspiParameters, ud,
                        v_min: float = -6.0, v_max: float = 6.0) -> CompensationError:
     """Compensation error of the inverse of model_params applied to the plant true_params
-    (MODEL.md section 5), analytically and by simulation. Both models must have the same
+    (docs/model.md §5), analytically and by simulation. Both models must have the same
     play thresholds r (the formula's phi is then piecewise linear); shifts, g and R1 may
     differ freely."""
     true_params = _params(true_params, "true_params")
@@ -174,7 +174,7 @@ def compensation_error(true_params: AspiParameters, model_params: AspiParameters
     if true_params.r.shape != model_params.r.shape or not np.array_equal(true_params.r, model_params.r):
         raise ValueError("r: true_params and model_params must share the play thresholds r "
                          f"(got {true_params.r.tolist()} and {model_params.r.tolist()}); the "
-                         "analytic formula of MODEL.md section 5 assumes the same thresholds")
+                         "analytic formula of docs/model.md §5 assumes the same thresholds")
     ud = _series(ud, "ud")
     inv = inverse_hysteresis_detail(model_params, ud, v_min, v_max)
     v = inv.v

@@ -1,4 +1,4 @@
-"""ASPI model parameters (MODEL.md section 2): validation, JSON, FMU start values.
+"""ASPI model parameters (docs/model.md §2): validation, JSON, FMU start values.
 
 The mathematical checks (signs, ordering, finiteness, p0 > 0, c > 0, R1 > 0) are the C
 core's aspi_params_check, the same function the FMUs call, so there is one
@@ -165,7 +165,7 @@ class AspiParameters:
 
 
 def paper_parameters() -> AspiParameters:
-    """The identified actuator of Sec. 6.2 (MODEL.md section 2), from the C core's
+    """The identified actuator of Sec. 6.2 (docs/model.md §2), from the C core's
     aspi_params_paper(), the same defaults the FMUs start from."""
     return AspiParameters(**_core.AspiParamsStruct.paper().fields())
 
