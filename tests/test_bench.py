@@ -19,8 +19,9 @@ def test_bench_runs_every_part_and_its_contestants_agree(fmus):
         assert f[f"c_agreement_{h}"] == 0.0 and f[f"fmpy_agreement_{h}"] == 0.0
         for key in ("c_loop", "cosim_loop", "cosim_whole", "python_loop", "fmpy_loop"):
             assert f[f"{key}_{h}"] > 0, key
-        assert re.search(rf"h = {h}: compiled loop / C loop \d+\.\d+x, whole call / C loop", text)
-        assert re.search(rf"h = {h}: plain fmpy loop / compiled loop \d+\.\dx", text)
+        assert re.search(rf"h = {h}: compiled loop / C loop \d+\.\d+x \(target <= 3x\), "
+                         r"whole call / C loop \d+\.\d+x", text)
+        assert re.search(rf"h = {h}: plain fmpy loop / compiled loop \d+\.\dx \(target >= 15x\)", text)
         assert re.search(rf"h = {h}: .* faster than real time", text)
     assert "C loop (cloop.c; its loop)" in text and "plain fmpy FMU2Slave loop" in text
     assert f["realtime_steps"] == 20 and f["realtime_loop_time"] >= 0.02 - 1e-6

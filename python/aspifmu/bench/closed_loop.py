@@ -190,13 +190,17 @@ def _print_table(f, steps, stop_time, slow_steps, repeat, why, p):
       "(per-step cost; the other rows for the whole run)")
     for t in tags:
         if have_c:
-            p(f"  h = {t}: compiled loop / C loop {f[f'cosim_loop_{t}'] / f[f'c_loop_{t}']:.2f}x, "
-              f"whole call / C loop {f[f'cosim_whole_{t}'] / f[f'c_loop_{t}']:.2f}x "
-              f"(the whole call adds instantiation, initialisation, inputs and the result)")
+            whole_target = {"0.001": 5, "0.0001": 3}.get(t)
+            p(f"  h = {t}: compiled loop / C loop {f[f'cosim_loop_{t}'] / f[f'c_loop_{t}']:.2f}x "
+              f"(target <= 3x), whole call / C loop "
+              f"{f[f'cosim_whole_{t}'] / f[f'c_loop_{t}']:.2f}x"
+              + (f" (target <= {whole_target}x)" if whole_target else "")
+              + " (the whole call adds instantiation, initialisation, inputs and the result)")
         p(f"  h = {t}: plain fmpy loop / compiled loop "
-          f"{f[f'fmpy_loop_{t}'] / f[f'cosim_loop_{t}']:.1f}x; {stop_time:g} s simulated in "
-          f"{f[f'cosim_whole_{t}'] * stop_time / float(t):.3g} s, "
-          f"{f[f'realtime_factor_{t}']:.0f}x faster than real time (whole call)")
+          f"{f[f'fmpy_loop_{t}'] / f[f'cosim_loop_{t}']:.1f}x (target >= 15x); {stop_time:g} s "
+          f"simulated in {f[f'cosim_whole_{t}'] * stop_time / float(t):.3g} s, "
+          f"{f[f'realtime_factor_{t}']:.0f}x faster than real time (whole call"
+          + ("; target >= 100x at 10 kHz)" if t == "0.0001" else ")"))
         agree = [f"fmpy loop {f[f'fmpy_agreement_{t}']:.1e}"]
         if have_c:
             agree.insert(0, f"C loop {f[f'c_agreement_{t}']:.1e}")
@@ -217,7 +221,8 @@ def bench_realtime(fmus, seconds: float, h: float, p) -> Dict[str, float]:
       f"({100 * (st['loop_time'] / seconds - 1):+.3f} % of {seconds:g} s); deadline misses "
       f"(> h/2 late) {st['deadline_misses']} = {100 * st['deadline_misses'] / n:.3f} % of "
       f"steps; lateness max {st['lateness_max'] * 1e6:.0f} us, p99 "
-      f"{st['lateness_p99'] * 1e6:.0f} us")
+      f"{st['lateness_p99'] * 1e6:.0f} us (targets: within 1 %, <= 0.1 % misses, on an "
+      "otherwise idle machine)")
     for name in st["do_step_max"]:
         p(f"  {name} fmi2DoStep wall time: max {st['do_step_max'][name] * 1e6:.1f} us, "
           f"p99 {st['do_step_p99'][name] * 1e6:.1f} us")
