@@ -10,8 +10,9 @@ first-order dynamics tau x' = -x + u (docs/model.md §7): x = sum_j Lambda_j G_t
 x0 e^{-t/tau}, where G_tau is the C core's exact discretisation with the actuator FMU's
 convention (y[0] = x0, y[i] = step(y[i-1], u[i-1])). For fixed tau this is still NNLS in
 Lambda (the unknown x0 enters as two columns +-e^{-t/tau}, or is subtracted when given);
-tau is found by a bounded one-dimensional search on log tau: a coarse grid, then Brent's
-method in the best grid cell.
+tau is found by a one-dimensional search on log tau costing a few Gram matrices
+(aspifmu.tau_search). BLAS runs on one thread: its threading makes the tall QR and Gram
+products slower, not faster.
 """
 from __future__ import annotations
 
@@ -19,19 +20,19 @@ from dataclasses import asdict, dataclass, field
 from typing import Any, Dict, Optional, Tuple
 
 import numpy as np
-from scipy.linalg import lapack, solve_triangular
-from scipy.optimize import minimize_scalar, nnls
+from scipy.linalg import lapack
+from scipy.optimize import nnls
+from threadpoolctl import threadpool_limits
 
 from . import _core
 from .operators import _series, hysteresis
 from .params import AspiParameters, _as_scalar
+from .tau_search import DynamicFit, level_steps, search_log_tau
 
 __all__ = ["identify", "IdentificationReport", "DEFAULT_R1", "DEFAULT_P0_MIN"]
 
 DEFAULT_R1 = 100.0
 DEFAULT_P0_MIN = 1e-6
-_GRID_PER_DECADE = 3   # coarse grid of the tau search (points per decade of tau)
-_LOG_TAU_TOL = 1e-8    # Brent's tolerance on log tau (relative precision of tau)
 
 
 @dataclass
@@ -106,50 +107,6 @@ def _nnls_work(M: np.ndarray, free: Optional[int] = None) -> Tuple[np.ndarray, f
     return y, float(np.hypot(rnorm, tail))
 
 
-def _nnls_gram_cost(M: np.ndarray, free: Optional[int] = None) -> float:
-    """Residual norm of the NNLS problem of _nnls_work from the Gram matrix of M = [A | b]
-    (one BLAS call instead of a QR: the tau search evaluates this many times).
-
-    The residual comes out as sqrt(b.b - |Q^T b|^2 + r^2), which loses digits when it is
-    tiny against |b|; that limits the search's resolution of tau to about 1e-8 relative
-    on noise-free data, and the final fit at the chosen tau uses _nnls_work. Falls back
-    to _nnls_work on a copy if the Gram matrix is not numerically positive definite."""
-    k = M.shape[1] - 1
-    W = M.T @ M
-    G, c, bb = W[:k, :k], W[:k, k], W[k, k]
-    scale = np.sqrt(np.diag(G))
-    zero = scale == 0.0           # a column that never moves (e.g. a threshold out of range)
-    scale[zero] = 1.0
-    Gs = G / np.outer(scale, scale)
-    Gs[zero, zero] = 1.0          # its weight then solves to 0 and leaves the residual alone
-    try:
-        L = np.linalg.cholesky(Gs)
-    except np.linalg.LinAlgError:
-        return _nnls_work(np.array(M, order="F"), free)[1]
-    qb = solve_triangular(L, c / scale, lower=True, check_finite=False)
-    R = L.T
-    if free is not None:
-        R = np.column_stack([R, -R[:, free]])
-    _y, rnorm = nnls(R, qb, maxiter=50 * (R.shape[1] + 1))
-    return float(np.sqrt(max(bb - qb @ qb, 0.0) + rnorm * rnorm))
-
-
-def _polish(exact, s0: float, step: float = 1e-5):
-    """One parabolic step on the exact (QR) squared residual around s0 = log tau, which
-    the Gram-based search resolves only to ~1e-7: three evaluations give the vertex, a
-    fourth checks it. exact(s) -> (weights, residual norm). Returns (s, weights)."""
-    y0, r0 = exact(s0)
-    _ym, rm = exact(s0 - step)
-    _yp, rp = exact(s0 + step)
-    f0, fm, fp = r0 * r0, rm * rm, rp * rp
-    curvature = fm - 2.0 * f0 + fp
-    if not curvature > 0.0:
-        return s0, y0
-    s1 = s0 + 0.5 * step * float(np.clip((fm - fp) / curvature, -2.0, 2.0))
-    y1, r1 = exact(s1)
-    return (s1, y1) if r1 < r0 else (s0, y0)
-
-
 def _check_inputs(v, x, dt, x0, tau_bounds, n_columns):
     v = _series(v, "v")
     x = _series(x, "x")
@@ -198,6 +155,12 @@ def identify(v, x, r, c, dt: Optional[float] = None, *, x0: Optional[float] = No
     alone, p0 and the play weights (no shift operators, g1 = g2 = 0; c is ignored).
     Returns (AspiParameters, IdentificationReport).
     """
+    with threadpool_limits(limits=1, user_api="blas"):
+        return _identify(v, x, r, c, dt, x0, tau_bounds, R1, p0_min, structure)
+
+
+def _identify(v, x, r, c, dt, x0, tau_bounds, R1, p0_min, structure):
+    """identify() on one BLAS thread."""
     if structure not in ("aspi", "pi"):
         raise ValueError(f"structure = {structure!r}: use 'aspi' (the whole model) or 'pi' "
                          "(the symmetric PI part alone)")
@@ -232,39 +195,12 @@ def identify(v, x, r, c, dt: Optional[float] = None, *, x0: Optional[float] = No
         lam, _ = _nnls_work(M)
         lam = lam + shift0
     else:
-        # work matrix [G_tau[C] | e^{-t/tau} (x0 unknown) | target], refilled for each tau
-        k = n_weights + (1 if x0 is None else 0)
-        M = np.empty((v.size, k + 1), order="F")
-
-        def fill(log_tau: float) -> np.ndarray:
-            t = float(np.exp(log_tau))
-            _core.filter_columns(dt, t, 0.0, C, out=M[:, :n_weights])
-            decay = _core.decay_series(dt, t, v.size)
-            M[:, k] = x - p0_min * M[:, 0]
-            if x0 is None:
-                M[:, n_weights] = decay
-            else:
-                M[:, k] -= x0 * decay
-            return M
-
-        free = n_weights if x0 is None else None
-
-        def cost(log_tau: float) -> float:
-            return _nnls_gram_cost(fill(log_tau), free)
-
-        lo, hi = np.log(bounds[0]), np.log(bounds[1])
-        n_grid = max(3, int(np.ceil((hi - lo) / np.log(10) * _GRID_PER_DECADE)) + 1)
-        grid = np.linspace(lo, hi, n_grid)
-        costs = np.array([cost(g) for g in grid])
-        i = int(np.argmin(costs))
-        a, b = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
-        # polish in the best grid cell with Brent's method, on the offset s = log tau - a
-        # (the bounded method's tolerance grows with |s|) and on the squared residual
-        # (smooth at the minimum, where the norm has a kink on noise-free data)
-        best = minimize_scalar(lambda s: cost(a + s) ** 2, bounds=(0.0, b - a), method="bounded",
-                               options={"xatol": _LOG_TAU_TOL, "maxiter": 200})
-        log_tau = a + float(best.x) if np.sqrt(best.fun) <= costs[i] else float(grid[i])
-        log_tau, y = _polish(lambda s: _nnls_work(fill(s), free), log_tau)
+        fit = DynamicFit(C, x, dt, p0_min, x0)
+        levels = [fit if d == 1 else DynamicFit(
+            np.asfortranarray(_core.regressors(template.core(), v[::d])[:, :n_weights]),
+            x[::d], dt * d, p0_min, x0) for d in level_steps(v.size)]
+        log_tau = search_log_tau(levels, np.log(bounds[0]), np.log(bounds[1]))
+        y, _ = _nnls_work(fit.fill(log_tau), fit.free)
         lam = y[:n_weights] + shift0
         x0_hat = float(y[n_weights]) if x0 is None else x0
         tau = float(np.exp(log_tau))

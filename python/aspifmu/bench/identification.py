@@ -31,10 +31,12 @@ def _blas_threads() -> str:
 
 def bench_identification(prm: AspiParameters, sizes, repeat: int, p) -> Dict[str, float]:
     """identify() on each sample count of sizes, quasi-static and with dt (tau search),
-    on a first-order-lagged (tau = 0.1 s) response of the paper model."""
+    on a first-order-lagged (tau = 0.1 s) response of the paper model; the targets
+    are printed next to the tau-search times."""
     f: Dict[str, float] = {}
-    p(f"Identification (aspifmu.identify, paper model, r and c given); minimum of {repeat} "
-      f"runs; BLAS threads available: {_blas_threads()}")
+    p(f"Identification (aspifmu.identify, paper model, r and c given, data through tau = "
+      f"0.1 s); minimum of {repeat} runs; identify runs BLAS on one thread (threadpoolctl); "
+      f"BLAS threads available: {_blas_threads()}")
     for n in sizes:
         dt = 1e-4
         v = excitation(n, dt)
@@ -43,6 +45,7 @@ def bench_identification(prm: AspiParameters, sizes, repeat: int, p) -> Dict[str
         f[f"identify_quasi_static_{n}_s"] = min_time(lambda: identify(v, u, prm.r, prm.c), repeat)
         f[f"identify_with_dt_{n}_s"] = min_time(
             lambda: identify(v, x, prm.r, prm.c, dt=dt), repeat)
+        target = {100_000: " (target < 200 ms)", 1_000_000: " (target < 2000 ms)"}.get(n, "")
         p(f"  {n:>9d} samples: quasi-static {f[f'identify_quasi_static_{n}_s'] * 1e3:9.1f} ms, "
-          f"with dt (tau search) {f[f'identify_with_dt_{n}_s'] * 1e3:9.1f} ms")
+          f"with dt (tau search) {f[f'identify_with_dt_{n}_s'] * 1e3:9.1f} ms{target}")
     return f
