@@ -37,8 +37,10 @@ Timing semantics (fixed step h, communication points t_k = t0 + k*h, k = 0..n)
   initialisation), then every instance steps, then all outputs are read.
 * Row k+1 holds what the FMUs report after step k, i.e. the values at t_k+1. For a recorded
   *input* that is the value held over [t_k, t_k+1) (the value the FMU reports at t_k+1).
-* External inputs: a callable f(t) is called at each t_k; a 1-D array of length n+1 is sampled,
-  value k at t_k; an (m, 2) array of (t, value) rows is linearly interpolated at t_k (held
+* External inputs, computed on the time grid before the run: a callable f is given the
+  whole grid first and its result used if it is an array of the grid's shape (e.g.
+  ``lambda t: 5 * np.sin(t)``), else it is called at each t_k; a 1-D array of length n+1
+  is sampled, value k at t_k; an (m, 2) array of (t, value) rows is linearly interpolated at t_k (held
   constant outside its time range); a scalar is constant. Over a macro step the value at its
   start is held (the FMUs see zero-order hold inputs), also in the sub-steps of a rollback.
 
@@ -53,9 +55,15 @@ type, an input that is fed twice: ``ValueError`` naming the variable. An FMU cal
 Every instance is terminated (where allowed) and freed on every path (try/finally);
 ``open_instances()`` counts the instances currently alive in this process.
 
+Engines: the stepping loop runs compiled by default (``aspifmu.cosim._loop``: every macro
+step in C, the fmi2 functions called by address; ``realtime=True`` paces it to wall-clock
+time, see docs/realtime.md); ``engine="python"`` runs the reference loop in Python. Both
+give bit-identical results.
+
 Modules: ``system`` (the description), ``fmu`` (the only code touching fmpy and the FMU
 binaries), ``ordering`` (graph code), ``inputs`` (external inputs on the time grid),
-``master`` (plan, initialise, run, result), ``stepping`` (the loop), ``csvio``.
+``master`` (plan, initialise, run, result), ``stepping`` (the Python loop), ``compiled``
+(the compiled loop's Python side), ``csvio``.
 """
 
 from .csvio import read_csv, write_csv

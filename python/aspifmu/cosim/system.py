@@ -120,9 +120,10 @@ class System:
         return self
 
     def set_input(self, destination, values):
-        """Feed an input from outside: a callable f(t), a scalar, a 1-D array sampled at the
-        communication points (length n+1), or an (m, 2) array of (t, value) rows that is
-        linearly interpolated."""
+        """Feed an input from outside: a callable f(t) (given the whole time grid first, see
+        ``aspifmu.cosim.inputs``), a scalar, a 1-D array sampled at the communication
+        points (length n+1), or an (m, 2) array of (t, value) rows that is linearly
+        interpolated."""
         di, dv = self._var(destination)
         if dv.causality != "input":
             raise ValueError(f"'{destination}' is an {dv.causality}, not an input")
