@@ -1,4 +1,4 @@
-"""Builds every FMU of fmu_src/ into build/fmus/ (python build.py [--force] [--out DIR] [IDS...]).
+"""Builds every FMU of fmu_src/ into build/fmus/ (python build.py [--platforms native|all] [--force] [--out DIR] [IDS...]).
 
 The logic lives in aspifmu.fmubuild; this script only makes it runnable from a checkout
 without installing the package first."""
@@ -25,10 +25,13 @@ def main(argv=None):
     ap.add_argument("ids", nargs="*", help="model identifiers (default: every fmu_src/<Id>/model.c)")
     ap.add_argument("--out", default=str(HERE / "build" / "fmus"), help="output folder (default: build/fmus)")
     ap.add_argument("--force", action="store_true", help="rebuild even when nothing changed")
+    ap.add_argument("--platforms", default="native",
+                    help="native (the host's platform with $CC, default), all (linux64, win64 and darwin64 "
+                         "with the Zig toolchain from the ziglang package), or names separated by commas")
     args = ap.parse_args(argv)
     try:
-        fmus = fmubuild.build_fmus(args.out, ids=args.ids or None, force=args.force)
-    except RuntimeError as exc:
+        fmus = fmubuild.build_fmus(args.out, ids=args.ids or None, force=args.force, platforms=args.platforms)
+    except (RuntimeError, ValueError) as exc:
         print(f"build.py: {exc}", file=sys.stderr)
         return 1
     for model_id, path in fmus.items():

@@ -17,6 +17,7 @@ import sys
 import numpy
 from Cython.Build import cythonize
 from setuptools import Extension, setup
+from setuptools.command.build_clib import build_clib as _build_clib
 from setuptools.command.build_ext import build_ext as _build_ext
 from setuptools.command.build_py import build_py as _build_py
 
@@ -27,9 +28,17 @@ CORE_SOURCES = [os.path.join(CORE_DIR, name + ".c")
                 for name in ("aspi_params", "hysteresis", "inverse", "dynamics")]
 
 # The flags are written once, in aspifmu/fmubuild/cflags.py (plain data), for the FMUs and
-# this core alike; it is loaded by path because the package is not importable yet.
-_CFLAGS = runpy.run_path(os.path.join(HERE, "python", "aspifmu", "fmubuild", "cflags.py"))
-CORE_CFLAGS = _CFLAGS["C_FLAGS"] + _CFLAGS["PIC_FLAGS"]
+# this core alike, per compiler family; it is loaded by path because the package is not
+# importable yet.
+CFLAGS = runpy.run_path(os.path.join(HERE, "python", "aspifmu", "fmubuild", "cflags.py"))
+SYSTEM = {"darwin": "macos", "win32": "windows", "cygwin": "windows"}.get(sys.platform, "linux")
+
+
+def core_cflags(compiler_type):
+    """The C core's flags for a distutils compiler type ("unix", "msvc", "mingw32"...)."""
+    if compiler_type == "msvc":
+        return CFLAGS["C_FLAGS"]["msvc"]
+    return CFLAGS["C_FLAGS"]["gnu"] + CFLAGS["SHARED_FLAGS"][SYSTEM]
 
 # Keep relative paths: setuptools rejects absolute source paths in a build from a
 # checkout, and pip runs setup.py with the project folder as working directory.
@@ -63,6 +72,15 @@ class build_py(_build_py):
         return outputs
 
 
+class build_clib(_build_clib):
+    """build_clib that gives the core the flags of the compiler actually in use
+    (gcc and clang take the gnu flags, MSVC its own)."""
+
+    def build_libraries(self, libraries):
+        flags = core_cflags(self.compiler.compiler_type)
+        super().build_libraries([(name, {**info, "cflags": flags}) for name, info in libraries])
+
+
 class build_ext(_build_ext):
     """build_ext that always builds the C core library first (also for a bare
     `setup.py build_ext --inplace`, which would otherwise skip build_clib)."""
@@ -83,7 +101,6 @@ def readme():
 core_lib = ("aspicore", {
     "sources": CORE_SOURCES,
     "include_dirs": [CORE_DIR],
-    "cflags": CORE_CFLAGS,
 })
 
 extensions = [
@@ -91,7 +108,8 @@ extensions = [
         "aspifmu._core",
         sources=["python/aspifmu/_core.pyx"],
         include_dirs=[CORE_DIR, numpy.get_include()],
-        libraries=["aspicore", "m"],  # static core first, then libm it needs
+        # static core first, then libm it needs (part of the C runtime on Windows)
+        libraries=["aspicore"] + ([] if SYSTEM == "windows" else ["m"]),
         define_macros=[("NPY_NO_DEPRECATED_API", "NPY_1_7_API_VERSION")],
         depends=CORE_SOURCES + [os.path.join(CORE_DIR, h + ".h")
                                 for h in ("aspi_params", "hysteresis", "inverse", "dynamics")],
@@ -112,5 +130,5 @@ setup(
     ext_modules=cythonize(extensions, language_level=3,
                           compiler_directives={"boundscheck": False, "wraparound": False,
                                                "cdivision": True, "initializedcheck": False}),
-    cmdclass={"build_py": build_py, "build_ext": build_ext},
+    cmdclass={"build_py": build_py, "build_clib": build_clib, "build_ext": build_ext},
 )

@@ -128,7 +128,7 @@ PINNED_VRS = {("Real", "v"): 0, ("Real", "x"): 10, ("Real", "u"): 11, ("Real", "
 
 
 def test_value_references_do_not_drift(unzipdir):
-    info = fmubuild.read_model(Path(unzipdir) / "binaries" / "linux64" / f"{ACT}.so")
+    info = fmubuild.model_table(ACT)
     s = Slave(unzipdir, instantiate=False)
     xml = {(v.type, v.name): v for v in s.md.modelVariables}
     table = {(v.type, v.name): v for v in info.variables}
@@ -149,7 +149,7 @@ def test_value_references_do_not_drift(unzipdir):
 
 
 def test_defaults_are_the_paper_model(unzipdir):
-    info = fmubuild.read_model(Path(unzipdir) / "binaries" / "linux64" / f"{ACT}.so")
+    info = fmubuild.model_table(ACT)
     start = {v.name: v.start for v in info.variables}
     expected = aspifmu.start_values(aspifmu.paper_parameters())
     for name, value in expected.items():

@@ -81,7 +81,13 @@ typedef struct {
     int (*validate_state)(const void *data, double t0, char *msg, size_t msg_size);
 } ModelInterface;
 
-/* Each model.c defines exactly this function; the glue and the build call it. */
+/* Each model.c defines exactly this function; the glue calls it, and the build calls it
+ * in a table-reader library it compiles for that purpose (the FMU binaries export only
+ * the fmi2 functions). */
 const ModelInterface *aspifmu_model(void);
+
+/* Layout version of ModelVariable and ModelInterface as the build's table reader mirrors
+ * them (python/aspifmu/fmubuild/table.py): bump it with any change to either struct. */
+#define ASPIFMU_MODEL_ABI_VERSION 1
 
 #endif

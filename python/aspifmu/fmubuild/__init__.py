@@ -1,43 +1,54 @@
 """Build the project's FMI 2.0 co-simulation FMUs from ``fmu_src/``.
 
-Every folder ``fmu_src/<Id>/`` holding a ``model.c`` is one FMU. Its binary is compiled
-from the shared C core and glue (``fmu_src/sources/*.c``) plus the model's own ``*.c``.
-``modelDescription.xml`` is *generated* from the variable table compiled into that
-binary (read back through ``aspifmu_model()`` with ctypes), so value references,
-names, units and start values cannot drift between the XML and the C code. The
-generated XML is also written to ``fmu_src/<Id>/modelDescription.xml`` (committed, so
-that reviewers and tools see it; a test checks it equals what the build generates).
+Every folder ``fmu_src/<Id>/`` holding a ``model.c`` is one FMU. Its binaries are
+compiled from the shared C core and glue (``fmu_src/sources/*.c``) plus the model's own
+``*.c``: for the host with ``$CC`` (``platforms="native"``, the default), or for linux64
+(glibc 2.17), win64 and darwin64 (universal x86_64 + arm64) with the Zig toolchain
+(``platforms="all"``). Each binary exports the fmi2 functions only.
 
-Each ``<Id>.fmu`` contains ``modelDescription.xml``, ``binaries/linux64/<Id>.so``,
+``modelDescription.xml`` is *generated* from the variable table, read with ctypes from a
+table-reader library that the build compiles from the same sources for the host and
+never ships, so value references, names, units and start values cannot drift between the
+XML and the C code; ``<InitialUnknowns>`` dependencies are found by running the model's
+initialisation. The generated XML is also written to ``fmu_src/<Id>/modelDescription.xml``
+(committed, so that reviewers and tools see it; a test checks it equals what the build
+generates).
+
+Each ``<Id>.fmu`` contains ``modelDescription.xml``, ``binaries/<platform>/<Id>.<so|dll|dylib>``,
 ``sources/`` (flat: every core and model source, listed in ``<SourceFiles>``, so that
-``fmpy compile`` rebuilds it) and ``documentation/index.html`` (generated from the
-table plus the model's fragment ``fmu_src/<Id>/documentation.html``).
+``fmpy compile`` rebuilds it, also on platforms FMI 2.0 names no folder for, such as
+Linux on aarch64) and ``documentation/index.html`` (generated from the table plus the
+model's fragment ``fmu_src/<Id>/documentation.html``).
 
 ``build_fmus()`` rebuilds an FMU only when one of its inputs (sources, fragment, this
-package, compiler flags) changed, or when ``force`` is set.
+package, compilers, platforms) changed, or when ``force`` is set.
 
 Modules: `sources` (finding the sources), `cflags` (the compiler flags, also read by
-setup.py), `compiler`, `table` (reading the compiled table), `units`, `description`
-(the XML), `documentation` (the HTML, with the shared text ``interface.html``),
-`archive` (zip and stamp), `builder`.
+setup.py), `compiler` (``$CC`` and zig), `platforms`, `table` (the table reader),
+`dependencies` (initial dependencies), `units`, `description` (the XML),
+`documentation` (the HTML, with the shared text ``interface.html``), `archive` (zip and
+stamp), `builder`.
 """
-from .builder import PLATFORM, build_fmu, build_fmus
-from .compiler import CFLAGS
+from .builder import build_fmu, build_fmus
 from .description import LOG_CATEGORIES, model_description_xml
+from .platforms import PLATFORMS, native_platform, resolve_platforms
 from .sources import fmpy_include_dir, fmu_src_dir, model_ids
-from .table import ModelInfo, Variable, read_model
+from .table import ModelInfo, Variable, build_table_reader, model_table, read_model
 
 __all__ = [
-    "CFLAGS",
     "LOG_CATEGORIES",
     "ModelInfo",
-    "PLATFORM",
+    "PLATFORMS",
     "Variable",
+    "build_table_reader",
     "build_fmu",
     "build_fmus",
     "fmpy_include_dir",
     "fmu_src_dir",
     "model_description_xml",
     "model_ids",
+    "model_table",
+    "native_platform",
     "read_model",
+    "resolve_platforms",
 ]

@@ -5,7 +5,6 @@ import hashlib
 import zipfile
 from pathlib import Path
 
-from .compiler import CFLAGS
 from .sources import fmpy_include_dir
 
 __all__ = ["build_digest", "zip_add"]
@@ -24,14 +23,15 @@ def zip_add(zf: zipfile.ZipFile, name: str, data: bytes, mode: int = 0o644) -> N
 def _build_code() -> list[Path]:
     """The files of this package: a change to the build itself rebuilds every FMU."""
     here = Path(__file__).resolve().parent
-    return sorted(p for p in here.iterdir() if p.is_file() and p.suffix in (".py", ".html"))
+    return sorted(p for p in here.iterdir() if p.is_file() and p.suffix in (".py", ".html", ".c"))
 
 
-def build_digest(model_id: str, files: list[Path], extra: list[Path]) -> str:
-    """SHA-256 over everything an FMU is built from: flags, build code, FMI headers,
-    the source ``files`` and ``extra`` inputs (missing files count as such)."""
+def build_digest(model_id: str, files: list[Path], extra: list[Path], toolchains: list[str]) -> str:
+    """SHA-256 over everything an FMU is built from: the build code (flags included),
+    the ``toolchains`` (platforms and compiler versions), the FMI headers, the source
+    ``files`` and ``extra`` inputs (missing files count as such)."""
     h = hashlib.sha256()
-    h.update(" ".join(CFLAGS).encode())
+    h.update("\n".join(toolchains).encode())
     h.update(model_id.encode())
     for p in _build_code() + [fmpy_include_dir() / "fmi2Functions.h"] + files + extra:
         h.update(p.name.encode() + b"\0")

@@ -1,4 +1,4 @@
-"""Building the FMUs: compile, read the table, generate the XML and documentation, zip."""
+"""Building the FMUs: read the table, compile every platform, write XML, documentation, zip."""
 from __future__ import annotations
 
 import os
@@ -8,19 +8,27 @@ import zipfile
 from pathlib import Path
 
 from .archive import build_digest, zip_add
-from .compiler import compile_fmu_binary
+from .compiler import native_compiler
+from .dependencies import initial_dependencies
 from .description import model_description_xml
 from .documentation import documentation_html
-from .sources import fmu_src_dir, model_ids, source_files
-from .table import read_model
+from .platforms import Platform, resolve_platforms
+from .sources import c_sources, fmu_src_dir, include_dirs, model_ids, source_files
+from .table import build_table_reader, read_model
 
-__all__ = ["PLATFORM", "build_fmu", "build_fmus"]
+__all__ = ["build_fmu", "build_fmus"]
 
-PLATFORM = "linux64"
+
+def _toolchains(platforms: list[Platform]) -> list[str]:
+    lines = [f"table reader: {native_compiler().identity()}"]
+    for p in platforms:
+        lines += [f"{p.name}: {cc.identity()}" for cc in p.compilers()]
+    return lines
 
 
 def build_fmu(model_id: str, out_dir: str | os.PathLike = "build/fmus", force: bool = False,
-              update_sources: bool = True, src: Path | None = None) -> Path:
+              update_sources: bool = True, src: Path | None = None,
+              platforms: str | list[str] = "native") -> Path:
     """Builds one FMU (see `build_fmus`).
 
     Returns
@@ -33,32 +41,40 @@ def build_fmu(model_id: str, out_dir: str | os.PathLike = "build/fmus", force: b
     if not (model_dir / "model.c").is_file():
         raise RuntimeError(f"no model {model_id!r}: {model_dir / 'model.c'} does not exist "
                            f"(models: {', '.join(model_ids(src)) or 'none'})")
+    targets = resolve_platforms(platforms)
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     fmu_path = out_dir / f"{model_id}.fmu"
     stamp = out_dir / f".{model_id}.stamp"
     files = source_files(src, model_id)
     fragment_path = model_dir / "documentation.html"
-    digest = build_digest(model_id, files, [fragment_path])
+    digest = build_digest(model_id, files, [fragment_path], _toolchains(targets))
     if not force and fmu_path.is_file() and stamp.is_file() and stamp.read_text().strip() == digest:
         return fmu_path
 
     with tempfile.TemporaryDirectory(prefix=f"aspifmu-{model_id}-") as tmp:
-        lib = Path(tmp) / f"{model_id}.so"
-        compile_fmu_binary(src, model_id, lib)
-        info = read_model(lib)
+        tmp = Path(tmp)
+        reader = build_table_reader(src, model_id, tmp)
+        info = read_model(reader)
         if info.identifier != model_id:
             raise RuntimeError(f"fmu_src/{model_id}/model.c declares modelIdentifier {info.identifier!r}; "
                                f"it must equal its folder name {model_id!r}")
-        xml = model_description_xml(info, [p.name for p in files])
+        xml = model_description_xml(info, [p.name for p in files], initial_dependencies(reader, info))
         fragment = fragment_path.read_text(encoding="utf-8") if fragment_path.is_file() else ""
         doc = documentation_html(info, fragment)
         if update_sources:
             _write_committed_description(model_dir / "modelDescription.xml", xml)
-        tmp_fmu = Path(tmp) / f"{model_id}.fmu"
+        binaries = {}
+        for target in targets:
+            lib = tmp / target.name / f"{model_id}{target.suffix}"
+            lib.parent.mkdir()
+            target.build(c_sources(src, model_id), include_dirs(src, model_id), lib, f"{model_id} for {target.name}")
+            binaries[f"binaries/{target.name}/{lib.name}"] = lib
+        tmp_fmu = tmp / f"{model_id}.fmu"
         with zipfile.ZipFile(tmp_fmu, "w") as zf:
             zip_add(zf, "modelDescription.xml", xml.encode("utf-8"))
-            zip_add(zf, f"binaries/{PLATFORM}/{model_id}.so", lib.read_bytes(), 0o755)
+            for name, lib in binaries.items():
+                zip_add(zf, name, lib.read_bytes(), 0o755)
             for p in files:
                 zip_add(zf, f"sources/{p.name}", p.read_bytes())
             zip_add(zf, "documentation/index.html", doc.encode("utf-8"))
@@ -77,7 +93,7 @@ def _write_committed_description(path: Path, xml: str) -> None:
 
 
 def build_fmus(out_dir: str | os.PathLike = "build/fmus", ids: list[str] | None = None, force: bool = False,
-               update_sources: bool = True) -> dict[str, Path]:
+               update_sources: bool = True, platforms: str | list[str] = "native") -> dict[str, Path]:
     """Builds the FMUs ``<out_dir>/<Id>.fmu`` of every model in ``fmu_src`` (or of ``ids``).
 
     Parameters
@@ -90,6 +106,10 @@ def build_fmus(out_dir: str | os.PathLike = "build/fmus", ids: list[str] | None 
         Rebuild even FMUs whose inputs did not change.
     update_sources : bool
         Also write the generated ``modelDescription.xml`` to ``fmu_src/<Id>/``.
+    platforms : str or list of str
+        ``"native"`` (the host's platform with ``$CC``, default), ``"all"`` (linux64,
+        win64 and darwin64 with the Zig toolchain), or platform names
+        (`aspifmu.fmubuild.platforms.PLATFORMS`), as a list or separated by commas.
 
     Returns
     -------
@@ -100,9 +120,12 @@ def build_fmus(out_dir: str | os.PathLike = "build/fmus", ids: list[str] | None 
     ------
     RuntimeError
         With the compiler's output when compilation fails, or for an unknown model.
+    ValueError
+        For an unknown platform name.
     """
     src = fmu_src_dir()
     ids = model_ids(src) if ids is None else list(ids)
     if not ids:
         raise RuntimeError(f"no models found in {src} (expected {src}/<Id>/model.c)")
-    return {i: build_fmu(i, out_dir, force=force, update_sources=update_sources, src=src) for i in ids}
+    return {i: build_fmu(i, out_dir, force=force, update_sources=update_sources, src=src, platforms=platforms)
+            for i in ids}

@@ -21,7 +21,8 @@ def format_real(x: float) -> str:
     return repr(float(x))
 
 
-def model_description_xml(info: ModelInfo, source_files: list[str]) -> str:
+def model_description_xml(info: ModelInfo, source_files: list[str],
+                          initial_dependencies: dict[str, list[str]] | None = None) -> str:
     """``modelDescription.xml`` (FMI 2.0 co-simulation) generated from the variable table.
 
     Parameters
@@ -30,6 +31,10 @@ def model_description_xml(info: ModelInfo, source_files: list[str]) -> str:
         The table read from the compiled model.
     source_files : list of str
         File names in the FMU's ``sources/``; the ``.c`` ones are listed in ``<SourceFiles>``.
+    initial_dependencies : dict, optional
+        Output name -> names of the knowns it depends on at initialisation
+        (`aspifmu.fmubuild.dependencies.initial_dependencies`); without it the
+        ``<InitialUnknowns>`` carry no ``dependencies`` (FMI 2.0: "depends on all knowns").
     """
     q = quoteattr
     lines = [
@@ -92,7 +97,13 @@ def model_description_xml(info: ModelInfo, source_files: list[str]) -> str:
         lines += [f'      <Unknown index="{i}" dependencies=""/>' for i in outputs]
         lines.append("    </Outputs>")
         lines.append("    <InitialUnknowns>")
-        lines += [f'      <Unknown index="{i}"/>' for i in outputs]
+        index = {v.name: i for i, v in enumerate(info.variables, start=1)}
+        for i in outputs:
+            if initial_dependencies is None:
+                lines.append(f'      <Unknown index="{i}"/>')
+            else:
+                deps = " ".join(str(index[n]) for n in initial_dependencies[info.variables[i - 1].name])
+                lines.append(f'      <Unknown index="{i}" dependencies="{deps}"/>')
         lines.append("    </InitialUnknowns>")
     lines.append("  </ModelStructure>")
     lines.append("</fmiModelDescription>")

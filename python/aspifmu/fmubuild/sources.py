@@ -4,7 +4,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-__all__ = ["fmpy_include_dir", "fmu_src_dir", "model_ids", "source_files"]
+__all__ = ["c_sources", "fmpy_include_dir", "fmu_src_dir", "include_dirs", "model_ids", "source_files"]
 
 
 def fmu_src_dir() -> Path:
@@ -61,3 +61,13 @@ def source_files(src: Path, model_id: str) -> list[Path]:
                                f"and {p.parent}; sources/ in the FMU is flat, rename one")
         names[p.name] = p
     return core + own
+
+
+def c_sources(src: Path, model_id: str) -> list[Path]:
+    """The C files compiled into the model's binary: every ``.c`` of `source_files`."""
+    return [p for p in source_files(src, model_id) if p.suffix == ".c"]
+
+
+def include_dirs(src: Path, model_id: str) -> list[Path]:
+    """Include folders of the model's compilation: core, model, fmpy's FMI headers."""
+    return [src / "sources", src / model_id, fmpy_include_dir()]
