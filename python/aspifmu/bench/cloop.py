@@ -6,7 +6,6 @@ from __future__ import annotations
 import ctypes
 import os
 import pathlib
-import subprocess
 from ctypes import POINTER, c_char_p, c_double, c_int, c_size_t, c_uint
 from typing import Dict, List, Tuple
 
@@ -32,19 +31,14 @@ def compile_cloop(out_dir: str):
     """cloop.c compiled with the project's C flags into a shared library in out_dir;
     returns (ctypes library, None) or (None, why it could not be built)."""
     import fmpy
-    from ..fmubuild import cflags, fmpy_include_dir
+    from ..fmubuild import fmpy_include_dir
+    from ..fmubuild.compiler import native_compiler
     lib = os.path.join(out_dir, "cloop" + fmpy.sharedLibraryExtension)
-    cmd = (["gcc"] + cflags.C_FLAGS + cflags.PIC_FLAGS + ["-shared", "-I",
-                                                         str(fmpy_include_dir()),
-                                                         str(_SOURCE), "-o", lib])
-    if os.name != "nt":
-        cmd.append("-ldl")
     try:
-        proc = subprocess.run(cmd, capture_output=True, text=True)
-    except FileNotFoundError:
-        return None, "no C compiler (gcc) found"
-    if proc.returncode != 0:
-        return None, f"compiling cloop.c failed: {proc.stderr.strip()[:300]}"
+        native_compiler().shared_library([_SOURCE], [fmpy_include_dir()], lib, "cloop.c",
+                                         libraries=[] if os.name == "nt" else ["-ldl"])
+    except RuntimeError as exc:
+        return None, str(exc)[:300]
     dll = ctypes.CDLL(lib)
     dll.cloop_closed_loop.restype = c_int
     dll.cloop_closed_loop.argtypes = [POINTER(_Fmu), POINTER(_Fmu), c_size_t, c_size_t,

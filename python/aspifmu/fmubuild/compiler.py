@@ -36,8 +36,11 @@ class Compiler:
     system: str                # "linux", "macos" or "windows"
     env: tuple[tuple[str, str], ...] = ()
 
-    def shared_library(self, c_files: list[Path], include_dirs: list[Path], out: Path, what: str) -> None:
-        """Compiles and links ``c_files`` into the shared library ``out``.
+    def shared_library(self, c_files: list[Path], include_dirs: list[Path], out: Path, what: str,
+                       libraries: list[str] = ()) -> None:
+        """Compiles and links ``c_files`` into the shared library ``out``, with the
+        FMU binaries' flags (only explicitly exported symbols are visible) and extra
+        ``libraries`` (``["-ldl"]``...).
 
         Raises
         ------
@@ -45,7 +48,7 @@ class Compiler:
             With the command line and the compiler's output when it fails.
         """
         self._run(cflags.SHARED_FLAGS[self.system], c_files, include_dirs, out,
-                  cflags.FMU_LINK_FLAGS[self.system], what)
+                  cflags.FMU_LINK_FLAGS[self.system] + list(libraries), what)
 
     def executable(self, c_files: list[Path], include_dirs: list[Path], out: Path, what: str,
                    libraries: list[str] = ()) -> None:
