@@ -32,7 +32,7 @@ from ._plot import legend_outside, subplots, ylim_including
 from .identification import NOISE_STD, SENSOR_RESOLUTION
 from .result import Claim, ExperimentResult, Figure, Kind, Run, doc_body
 
-__all__ = ["run", "closed_loop", "assess", "ClosedLoopResult"]
+__all__ = ["run", "closed_loop", "run_loop", "assess", "ClosedLoopResult"]
 
 NAME = "closed_loop"
 PAPER_STEADY_ERROR = 0.45  # um, over the last seconds
@@ -43,16 +43,19 @@ V_LIMIT = 6.0              # A
 def closed_loop(fmus, stop_time=45.0, step=1e-3, tau=0.1, x0=1.8, controller_params=None,
                 resolution=0.0, noise=0.0, seed=1, amplitude=5.0, frequency=None,
                 algorithm="gauss-seidel", controller=None, weight_scale=1.0, mode=1,
-                progress=None, realtime=False, stats=None):
+                progress=None, realtime=False, stats=None, reference=None):
     """One closed-loop co-simulation (mode 1; mode 0 runs the compensator alone, which
     ignores the fed-back x). controller_params: the controller's AspiParameters (None: its
     default, the actuator's; ``model=`` is its deprecated spelling); weight_scale scales the
     *actuator's* true weights (model mismatch); frequency: of xd = A sin(w t) in Hz (None:
-    w = 1 rad/s as in the paper); controller: extra controller start values; realtime,
+    w = 1 rad/s as in the paper); reference: an aspifmu.reference object (Sine, Steps)
+    instead of amplitude/frequency; controller: extra controller start values; realtime,
     stats: as for ``aspifmu.cosim.simulate``. Returns (cosim result, tracking array)."""
     from .. import paper_parameters
+    from ..reference import Sine
 
-    w = 1.0 if frequency is None else 2 * np.pi * frequency
+    if reference is None:
+        reference = Sine(amplitude, 1.0 if frequency is None else 2 * np.pi * frequency)
     ctrl = {"mode": int(mode), "x": x0}
     if controller_params is not None:
         ctrl.update(start_values(controller_params))
@@ -63,12 +66,22 @@ def closed_loop(fmus, stop_time=45.0, step=1e-3, tau=0.1, x0=1.8, controller_par
         truth = p.replace(p0=p.p0 * weight_scale, p=p.p * weight_scale, q=p.q * weight_scale)
     plant = actuator_start(x0=x0, tau=tau, resolution=resolution, noise=noise, seed=seed,
                            params=truth)
-    instances = [("controller", CONTROLLER, ctrl), ("plant", ACTUATOR, plant)]
+    return run_loop(fmus, ctrl, plant, reference, stop_time, step, algorithm=algorithm,
+                    progress=progress, realtime=realtime, stats=stats)
+
+
+def run_loop(fmus, controller_start, plant_start, reference, stop_time, step,
+             algorithm="gauss-seidel", progress=None, realtime=False, stats=None):
+    """The loop of closed_loop() with exactly the given start values (an empty dict
+    sets none: the FMUs run on their defaults). reference: an aspifmu.reference object.
+    Returns (cosim result, tracking array on the sample grid)."""
+    instances = [("controller", CONTROLLER, dict(controller_start)),
+                 ("plant", ACTUATOR, dict(plant_start))]
     with open_system(fmus, instances) as system:
         system.connect("plant.x", "controller.x")
         system.connect("controller.v", "plant.v")
-        system.set_input("controller.xd", lambda t: amplitude * np.sin(w * t))
-        system.set_input("controller.dxd", lambda t: amplitude * w * np.cos(w * t))
+        system.set_input("controller.xd", reference.xd)
+        system.set_input("controller.dxd", reference.dxd)
         res = simulate(system, stop_time, step, algorithm=algorithm, progress=progress,
                        realtime=realtime, stats=stats)
     t = res["time"]
@@ -79,7 +92,7 @@ def closed_loop(fmus, stop_time=45.0, step=1e-3, tau=0.1, x0=1.8, controller_par
         ("DHat", float)])
     track["time"] = t[:-1]
     track["x"] = res["plant.x"][:-1]
-    track["xd"] = amplitude * np.sin(w * t[:-1])
+    track["xd"] = reference.xd(t[:-1])
     track["e"] = track["x"] - track["xd"]
     for name in ("funnelLow", "funnelUp", "rho", "v", "inFunnel", "zetaHat", "aHat", "DHat"):
         track[name] = res[f"controller.{name}"][1:]
