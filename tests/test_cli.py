@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from aspifmu import AspiParameters
+from aspifmu.paramfile import ActuatorParameters
 from aspifmu.cli import main
 from aspifmu.cosim import read_csv, write_csv
 from aspifmu.experiments import identification
@@ -122,8 +122,11 @@ def test_identify_command_on_a_csv(fmus, tmp_path, capsys):
     assert "tau = 0.1" in text
     err = float(text.split("model error (eq. 87) ")[1].split(" %")[0])
     assert err < 2.5
-    params = AspiParameters.load(out)
-    assert params.n_play == 8 and params.n_shift == 3
+    params = ActuatorParameters.load(out)
+    assert params.aspi.n_play == 8 and params.aspi.n_shift == 3
+    assert params.tau == pytest.approx(0.1, rel=0.05) and params.sample_time == pytest.approx(1e-3)
+    assert params.structure["rule"] == "range"  # thresholds from the data's current range
+    assert params.current_range == (v.min(), v.max())
     # a file without the needed columns: exit status 2 and a message naming the column
     bad = tmp_path / "bad.csv"
     bad.write_text('"time","current","x"\n0,0,0\n0.1,1,1\n')
