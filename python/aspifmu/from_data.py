@@ -11,7 +11,7 @@ from typing import List, Optional, Sequence, Tuple
 import numpy as np
 
 from .csvio import Measurements, read_measurements, uniform_sample_time
-from .identify import IdentificationReport, identify
+from .fitting import IdentificationReport, identify
 from .paramfile import ActuatorParameters
 from .structure import DEFAULT_N_PLAY, given_structure, structure_for_range
 

@@ -5,8 +5,6 @@ from __future__ import annotations
 import argparse
 import sys
 
-import numpy as np
-
 __all__ = ["DeprecatedOption", "build_or_reuse_fmus", "read_columns"]
 
 
@@ -33,15 +31,3 @@ def build_or_reuse_fmus(fmu_dir, rebuild=False):
     """
     from ..fmubuild import build_fmus
     return {k: str(v) for k, v in build_fmus(fmu_dir, force=rebuild, update_sources=False).items()}
-
-
-def read_columns(path, names):
-    """Read the named columns of the CSV at `path` as float arrays, in the order asked."""
-    from ..cosim import read_csv
-    data = read_csv(path)
-    missing = [n for n in names if n not in data.dtype.names]
-    if missing:
-        raise ValueError(f"{path}: no column {missing[0]!r} (columns: "
-                         f"{', '.join(data.dtype.names)}); the header must name "
-                         f"{', '.join(names)}")
-    return [np.asarray(data[n], dtype=float) for n in names]
