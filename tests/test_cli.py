@@ -33,7 +33,8 @@ def test_reproduce_writes_the_report(fmu_dir, tmp_path):
             "| this run |") in report
     assert "every claim holds" in report
     for claim in ("model error", "peak hysteresis gap, B0 = 8 A", "exact model, B1 = 10 um",
-                  "error stays in the funnel", "max \\|e\\| over 40-45 s"):
+                  "error stays in the funnel", "max \\|e\\| over 40-45 s",
+                  "sweep of 12 runs on a local Dask cluster"):
         assert claim in report, claim
     rows = [line for line in report.splitlines() if line.startswith("| ") and "---" not in line]
     assert len(rows) >= 1 + 4 and not any(line.rstrip().endswith("| NO |") for line in rows)

@@ -59,7 +59,7 @@ def test_a_killed_worker_loses_no_run_and_duplicates_none(fmus, tmp_path):
     _, ids, _ = plan(spec, _fmus(fmus))
     killed = []
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                      dashboard_address=None) as cluster, Client(cluster) as client:
+                      dashboard_address=":0") as cluster, Client(cluster) as client:
         pids = client.run(os.getpid)
 
         def kill_one(outcome):
@@ -175,8 +175,14 @@ def _worker_names(address):
 def test_the_scheduler_address_can_come_from_the_environment(
         fmus, tmp_path, external_cluster, monkeypatch):
     monkeypatch.setenv("DASK_SCHEDULER_ADDRESS", external_cluster)
-    outcome = run_sweep(_spec(1), tmp_path / "out", _fmus(fmus), progress=False)
+    outcome = run_sweep(_spec(1), tmp_path / "out", _fmus(fmus), progress=False,
+                        keep_trajectories=True)
     assert len(outcome.ran) == 2
+    for rid in outcome.ran:  # --keep-trajectories: each run's result array alongside
+        import numpy as np
+        result = np.load(tmp_path / "out" / "trajectories" / f"{rid}.npy")
+        assert len(result) == 501 and result["time"][-1] == pytest.approx(0.5)
+        assert {"controller.v", "plant.x"} <= set(result.dtype.names)
     workers = {r["worker"] for r in read_rows(tmp_path / "out").to_pylist()}
     assert workers <= _worker_names(external_cluster)
 
@@ -201,7 +207,7 @@ def test_a_run_that_kills_its_worker_every_time_becomes_an_error_row(fmus, tmp_p
     poisoned = ids[2]
     with dask.config.set({"distributed.scheduler.allowed-failures": 1}):
         with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                          dashboard_address=None) as cluster, Client(cluster) as client:
+                          dashboard_address=":0") as cluster, Client(cluster) as client:
             client.register_plugin(_Poison(poisoned))
             outcome = run_sweep(spec, tmp_path / "out", _fmus(fmus), client=client,
                                 batch_size=2, progress=False)
@@ -212,3 +218,15 @@ def test_a_run_that_kills_its_worker_every_time_becomes_an_error_row(fmus, tmp_p
     # the runs batched with it were split off and ran alone
     fine = [rid for rid in ids if by_id[rid]["error"] is None]
     assert len(fine) >= len(ids) - 2
+
+
+def test_the_benchmark_prints_a_ratio_and_finds_the_same_rows(fmus):
+    import io
+    from aspifmu.sweep import bench
+
+    out = io.StringIO()
+    fig = bench.run(runs=4, stop_time=0.2, step=1e-3, workers=(1, 2),
+                    fmu_dir=Path(fmus["AspiController"]).parent, out=out)
+    text = out.getvalue()
+    assert "4 runs of 0.2 s" in text and "speed-up 2 vs 1 worker(s):" in text
+    assert fig["same_rows"] and fig["ratio"] > 0 and set(fig["times"]) == {1, 2}

@@ -179,3 +179,13 @@ def test_a_refused_parameter_is_a_row_with_its_error(fmus):
 def test_factor_and_metric_columns_never_clash():
     from aspifmu.sweep import METRICS
     assert not set(FACTORS) & (set(METRICS) | {"run_id", "index"})
+
+
+def test_the_cli_reports_a_bad_spec_in_one_line(tmp_path, capsys):
+    from aspifmu.cli import main
+    path = tmp_path / "s.toml"
+    path.write_text("[factors]\nnoise_seed = [1.5]\n")
+    assert main(["sweep", str(path), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and err.startswith("aspifmu sweep: error:")
+    assert "noise_seed = 1.5: expected an integer" in err

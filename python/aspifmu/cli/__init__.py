@@ -26,6 +26,7 @@ SUBCOMMANDS = [
     "reproduce",
     "identify",
     "simulate",
+    "sweep",
 ]
 
 

@@ -15,6 +15,7 @@ local Dask cluster or an existing one and writes one Parquet row per run into ``
 Modules: ``factors`` (the factor table), ``base`` (presets), ``spec`` (TOML -> runs),
 ``tasks`` (one run -> one row), ``fmus`` (delivery to workers), ``store`` (Parquet,
 resume), ``engine`` (Dask), ``summary`` (text and map), ``bench`` (1 vs 2 workers).
+The command line is ``aspifmu.cli.sweep``.
 """
 
 from .engine import SweepOutcome, plan, run_sweep

@@ -48,6 +48,7 @@ class SweepOutcome:
     failed: List[str] = field(default_factory=list)
     interrupted: bool = False
     wall_time: float = 0.0
+    startup: float = 0.0    # s of wall_time spent connecting (starting a local cluster)
 
 
 def plan(spec: Spec, fmus: Dict[str, str]):
@@ -116,7 +117,7 @@ def _connect(client, scheduler, workers):
     # Dask's own warnings (a cancelled task, a lost heartbeat while shutting down) are
     # noise next to the progress bar; errors still show
     cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                           dashboard_address=None, silence_logs=logging.ERROR)
+                           dashboard_address=":0", silence_logs=logging.ERROR)
     return Client(cluster), cluster, n
 
 
@@ -150,6 +151,7 @@ def run_sweep(spec: Spec, out: "str | os.PathLike", fmus: Dict[str, str],
     futures = []
     try:
         client.register_plugin(FmuPlugin(fmus))
+        outcome.startup = time.perf_counter() - t0
         size = batch_size or _batch_size([r for _, r in todo], n_workers)
         ac = as_completed()
 

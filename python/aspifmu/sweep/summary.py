@@ -16,7 +16,7 @@ from typing import List
 import numpy as np
 import pyarrow as pa
 
-__all__ = ["summary", "pass_fail_map", "cells"]
+__all__ = ["summary", "pass_fail_map", "draw_map", "cells"]
 
 
 def _fmt(value):
@@ -80,14 +80,24 @@ def _positions(values: List):
     more than a decade), else 0, 1, 2 ... with the values as labels."""
     if all(isinstance(v, (int, float)) for v in values):
         arr = np.asarray(values, dtype=float)
-        if len(arr) > 2 and np.all(arr > 0) and arr.max() / arr.min() > 10:
+        if len(arr) >= 2 and np.all(arr > 0) and arr.max() / arr.min() >= 10:
             return np.log10(arr), "log"
         return arr, "linear"
     return np.arange(len(values), dtype=float), "category"
 
 
 def pass_fail_map(table: pa.Table, spec, path, title=None):
-    """Draw the pass/fail map (PNG) over the [plot] axes; returns the path."""
+    """Draw the pass/fail map over the [plot] axes into ``path`` (PNG); returns the path."""
+    import matplotlib.pyplot as plt
+
+    fig = draw_map(table, spec, title)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def draw_map(table: pa.Table, spec, title=None):
+    """The pass/fail map as a matplotlib Figure (Agg backend)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -120,12 +130,11 @@ def pass_fail_map(table: pa.Table, spec, path, title=None):
         (ax.set_xticklabels if axis == "x" else ax.set_yticklabels)(labels)
     ax.set_xlabel(_axis_label(x, xscale))
     ax.set_ylabel(_axis_label(y, yscale))
-    ax.legend(loc="best", fontsize=8)
     ax.set_title(title or f"Sweep: {len(table)} runs, funnel held / not held")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    ax.margins(0.12)
+    fig.tight_layout(rect=(0, 0.07, 1, 1))
+    fig.legend(*ax.get_legend_handles_labels(), loc="lower center", ncol=3, fontsize=8)
+    return fig
 
 
 def _axis_label(name, scale):

@@ -15,6 +15,8 @@ import os
 import sys
 from pathlib import Path
 
+from ._common import build_or_reuse_fmus
+
 __all__ = ["add_parser", "run"]
 
 
@@ -44,20 +46,15 @@ def add_parser(subparsers):
     return s
 
 
-def _fmus(fmu_dir):
-    from ..fmubuild import build_fmus
-    return {k: str(v) for k, v in build_fmus(fmu_dir, update_sources=False).items()}
-
-
 def run(args):
-    from . import load_spec, pass_fail_map, read_rows, run_sweep, summary
+    from ..sweep import load_spec, pass_fail_map, read_rows, run_sweep, summary
 
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers {args.workers}: need at least one worker")
     if args.batch_size is not None and args.batch_size < 1:
         raise ValueError(f"--batch-size {args.batch_size}: need at least one run per task")
     spec = load_spec(args.spec)
-    fmus = _fmus(args.fmu_dir)
+    fmus = build_or_reuse_fmus(args.fmu_dir)
     outcome = run_sweep(spec, args.out, fmus, workers=args.workers, scheduler=args.scheduler,
                         resume=args.resume, keep_trajectories=args.keep_trajectories,
                         batch_size=args.batch_size, progress=not args.no_progress)
