@@ -205,7 +205,9 @@ def test_a_run_that_kills_its_worker_every_time_becomes_an_error_row(fmus, tmp_p
     spec = _spec(3)
     _, ids, _ = plan(spec, _fmus(fmus))
     poisoned = ids[2]
-    with dask.config.set({"distributed.scheduler.allowed-failures": 1}):
+    # no retry: the batch that kills a worker fails at once, is split, and its poisoned run
+    # fails again alone (two worker deaths in all, few restarts on a loaded machine)
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
         with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                           dashboard_address=":0") as cluster, Client(cluster) as client:
             client.register_plugin(_Poison(poisoned))

@@ -13,6 +13,8 @@ folder (``aspifmu.sweep.store``), and sends the runs not stored yet to a Dask cl
 * a worker that dies has its tasks rerun elsewhere by Dask. A task that killed workers
   more often than Dask's ``distributed.scheduler.allowed-failures`` is split into its runs,
   each sent alone; a run that still kills its worker becomes a row with that error;
+* a cluster left without any worker for ``WORKERLESS_TIMEOUT`` s ends the sweep with a
+  RuntimeError (what finished is stored);
 * rows are written as each task finishes; Ctrl-C (KeyboardInterrupt) cancels the rest,
   and everything finished so far is on disk.
 """
@@ -34,6 +36,7 @@ from .tasks import failed_row, run_batch
 __all__ = ["run_sweep", "SweepOutcome", "plan"]
 
 STEPS_PER_TASK = 50_000
+WORKERLESS_TIMEOUT = 300.0  # s without any worker before a sweep gives up
 _PREFIX = "aspifmu-sweep"
 
 
@@ -133,8 +136,6 @@ def run_sweep(spec: Spec, out: "str | os.PathLike", fmus: Dict[str, str],
     outcome so far after each finished task (e.g. for a caller's own progress display).
     Returns a SweepOutcome; ``aspifmu.sweep.read_rows(out)`` gives the rows.
     """
-    from distributed import as_completed
-
     fmus = {k: os.fspath(v) for k, v in fmus.items()}
     runs, ids, manifest = plan(spec, fmus)
     store = Store.open(out, manifest, resume)
@@ -144,29 +145,67 @@ def run_sweep(spec: Spec, out: "str | os.PathLike", fmus: Dict[str, str],
     t0 = time.perf_counter()
     if not todo:
         return outcome
-    by_id = {rid: r for rid, r in todo}
     own_client = client is None
     client, cluster, n_workers = _connect(client, scheduler, workers)
     bar = _bar(len(todo)) if progress else None
-    futures = []
+    pending = set()
     try:
         client.register_plugin(FmuPlugin(fmus))
         outcome.startup = time.perf_counter() - t0
         size = batch_size or _batch_size([r for _, r in todo], n_workers)
-        ac = as_completed()
+        _collect(client, store, todo, size, keep_trajectories, pending, outcome, bar, on_result)
+    except KeyboardInterrupt:
+        outcome.interrupted = True
+        logging.getLogger("distributed").setLevel(logging.CRITICAL)  # the shutdown's chatter
+        client.cancel(list(pending))
+    finally:
+        outcome.wall_time = time.perf_counter() - t0
+        if bar is not None:
+            bar.close()
+        if own_client:
+            client.close()
+        if cluster is not None:
+            cluster.close()
+    return outcome
 
-        def submit(batch, tag):
-            items = [(rid, by_id[rid].config) for rid in batch]
-            fut = client.submit(run_batch, items, keep_trajectories, pure=False,
-                                key=f"{_PREFIX}-{tag}-{batch[0]}")
-            fut.batch = batch
-            futures.append(fut)
-            ac.add(fut)
 
-        for start in range(0, len(todo), size):
-            submit([rid for rid, _ in todo[start:start + size]], "batch")
-        for fut in ac:
-            rows = []
+def _collect(client, store, todo, size, keep_trajectories, pending, outcome, bar, on_result):
+    """Submit the runs in batches and store each task's rows as it finishes. A task whose
+    workers died too often is split into single runs; a single run that did is an error
+    row. Raises RuntimeError when the cluster has had no worker for WORKERLESS_TIMEOUT s."""
+    from distributed import wait
+
+    by_id = dict(todo)
+
+    def submit(batch, tag):
+        items = [(rid, by_id[rid].config) for rid in batch]
+        fut = client.submit(run_batch, items, keep_trajectories, pure=False,
+                            key=f"{_PREFIX}-{tag}-{batch[0]}")
+        fut.batch = batch
+        pending.add(fut)
+
+    for start in range(0, len(todo), size):
+        submit([rid for rid, _ in todo[start:start + size]], "batch")
+    workerless_since = None
+    while pending:
+        try:
+            finished = wait(list(pending), timeout=2.0, return_when="FIRST_COMPLETED").done
+        except TimeoutError:
+            finished = ()
+        if not finished:
+            if client.nthreads():
+                workerless_since = None
+            elif workerless_since is None:
+                workerless_since = time.monotonic()
+            elif time.monotonic() - workerless_since > WORKERLESS_TIMEOUT:
+                raise RuntimeError(f"the Dask cluster has had no worker for "
+                                   f"{WORKERLESS_TIMEOUT:g} s; {len(outcome.ran)} runs are "
+                                   "stored, --resume completes the sweep")
+            continue
+        for fut in finished:
+            # forgetting the future lets the scheduler release its result (it would
+            # otherwise recompute results lost with a dead worker)
+            pending.discard(fut)
             try:
                 results = fut.result()
             except Exception as exc:  # the task itself failed: its worker died too often
@@ -175,6 +214,9 @@ def run_sweep(spec: Spec, out: "str | os.PathLike", fmus: Dict[str, str],
                         submit([rid], "single")
                     continue
                 results = [(fut.batch[0], _lost(exc), None)]
+            finally:
+                fut.release()
+            rows = []
             for rid, metrics, blob in results:
                 r = by_id[rid]
                 rows.append({"run_id": rid, "index": r.index, **r.factors, **metrics})
@@ -189,19 +231,6 @@ def run_sweep(spec: Spec, out: "str | os.PathLike", fmus: Dict[str, str],
                 bar.update(len(rows))
             if on_result is not None:
                 on_result(outcome)
-    except KeyboardInterrupt:
-        outcome.interrupted = True
-        logging.getLogger("distributed").setLevel(logging.CRITICAL)  # the shutdown's chatter
-        client.cancel(futures)
-    finally:
-        outcome.wall_time = time.perf_counter() - t0
-        if bar is not None:
-            bar.close()
-        if own_client:
-            client.close()
-        if cluster is not None:
-            cluster.close()
-    return outcome
 
 
 def _lost(exc):
