@@ -24,8 +24,11 @@ from distributed import Client, LocalCluster, WorkerPlugin  # noqa: E402
 
 from aspifmu.sweep import Spec, plan, read_rows, run_sweep  # noqa: E402
 
-ROOT = Path(__file__).resolve().parents[2]
-PYTHON_DIR = str(ROOT / "python")
+import aspifmu  # noqa: E402
+
+# the folder this aspifmu is imported from (the source tree or site-packages): the
+# processes the tests start import the same package
+PYTHON_DIR = str(Path(aspifmu.__file__).resolve().parents[1])
 IGNORED = ("wall_time", "worker")  # the only columns allowed to differ between clusters
 
 
