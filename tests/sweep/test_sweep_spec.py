@@ -77,7 +77,7 @@ def test_tau_model_can_follow_tau():
     (dict(factors={"noise_seed": [1.5]}), "noise_seed = 1.5: expected an integer"),
     (dict(factors={"tau": []}), r"\[factors\] tau: expected a non-empty list"),
     (dict(factors={"tau": [0.1]}, plot={"x": "noise_std"}), r"\[plot\] x = 'noise_std'"),
-    (dict(base={"preset": "slow"}), "unknown preset"),
+    (dict(base={"preset": "slow"}), "no such preset"),
 ])
 def test_bad_specs_name_what_to_fix(kwargs, message):
     with pytest.raises(ValueError, match=message):
@@ -189,3 +189,21 @@ def test_the_cli_reports_a_bad_spec_in_one_line(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and err.startswith("aspifmu sweep: error:")
     assert "noise_seed = 1.5: expected an integer" in err
+
+
+def test_a_parameter_file_sets_the_actuator_of_both_fmus(tmp_path):
+    from aspifmu import paper_parameters
+    from aspifmu.paramfile import ActuatorParameters
+
+    model = paper_parameters().replace(p0=0.05)
+    actuator = ActuatorParameters(aspi=model, tau=0.005, sample_time=1e-3,
+                                  current_range=(-3.0, 4.0))
+    actuator.save(tmp_path / "params.json")
+    (tmp_path / "s.toml").write_text('[base]\nparams = "params.json"\nstop_time = 1.0\n'
+                                     '[factors]\nnoise_seed = [1]\n')
+    config = load_spec(tmp_path / "s.toml").runs()[0].config
+    assert config["plant"]["tau"] == config["controller"]["tauModel"] == 0.005
+    assert config["plant"]["model"]["p0"] == config["controller"]["model"]["p0"] == 0.05
+    assert (config["controller"]["vMin"], config["controller"]["vMax"]) == \
+        actuator.current_limits()
+    assert config["step"] == actuator.default_step() and config["stop_time"] == 1.0

@@ -1,58 +1,58 @@
-"""The base configuration of a sweep: a named preset or a parameter file.
+"""The base configuration of a sweep: a named preset, optionally with a parameter file.
 
 ``base_config(preset="paper")`` returns the run configuration (the dict described in
-``aspifmu.sweep.factors``) of the paper's closed loop: the identified actuator of
-docs/model.md §2 in both the actuator and the controller's model, tau = 0.1 s,
-x(0) = 1.8 um, xd = 5 sin t, prescribed performance control (mode 1) with the FMU's
-default gains, step 1e-3 s, Gauss-Seidel with the controller first. ``preset="fast"``
-is the same loop at tau = 1e-3 s with the controller's tauModel = tau and h = 1e-4 s.
-``params=PATH`` starts from an ASPI parameter file (``aspifmu.AspiParameters.load``):
-that model in the actuator and in the controller, otherwise the paper's loop.
+``aspifmu.sweep.factors``) of a preset of ``aspifmu.presets`` (docs/presets.md): its
+actuator and controller start values, step, stop time, algorithm and (sine) reference,
+with the identified actuator of docs/model.md §2 in the actuator and the controller's
+model, an ideal sensor, current limits ±6 A and the controller's first sample x = x0.
+``params=PATH`` takes the actuator from a parameter file (``aspifmu identify --out``,
+``aspifmu.paramfile.ActuatorParameters``): its model in both FMUs, its tau as the
+actuator's tau and the controller's tauModel, its current limits and default step.
 """
 
 from __future__ import annotations
 
-import copy
 import math
 from typing import Any, Dict, Optional
 
-__all__ = ["PRESETS", "base_config"]
+__all__ = ["base_config"]
 
-_PAPER = {
-    "plant": {"tau": 0.1, "x0": 1.8, "sensorResolution": 0.0, "noiseStd": 0.0, "seed": 1},
-    "controller": {"mode": 1, "x": 1.8, "vMin": -6.0, "vMax": 6.0},
-    "reference": {"amplitude": 5.0, "frequency": 1.0 / (2.0 * math.pi)},
-    "stop_time": 45.0,
-    "step": 1e-3,
-    "algorithm": "gauss-seidel",
-}
-
-PRESETS = ("paper", "fast")
-
-
-def _model_dict(params) -> Dict[str, Any]:
-    return params.to_dict()
+# the controller's built-in time scale (docs/timescale.md): a preset's tauModel equal to it
+# is left unset, so that the configuration also runs on a controller without tauModel
+DEFAULT_TAU_MODEL = 0.1
 
 
 def base_config(preset: Optional[str] = None, params: Optional[str] = None) -> Dict[str, Any]:
-    """The run configuration of a preset (default "paper") or a parameter file."""
-    from ..params import AspiParameters, paper_parameters
+    """The run configuration of a preset (default "paper"), optionally with the actuator
+    of a parameter file."""
+    from .. import presets
+    from ..params import paper_parameters
 
-    if preset is not None and params is not None:
-        raise ValueError("[base]: give either preset or params, not both")
-    config = copy.deepcopy(_PAPER)
+    p = presets.load("paper" if preset is None else preset)
+    ref = p.reference.to_dict()
+    if ref.get("kind") != "sine":
+        raise ValueError(f"[base] preset = {p.name!r}: its reference is {ref.get('kind')!r}; "
+                         "sweeps run sine references (amplitude, frequency)")
+    plant = {"tau": 0.1, "x0": 0.0, "sensorResolution": 0.0, "noiseStd": 0.0, "seed": 1,
+             **p.plant}
+    controller = {"mode": 1, "vMin": -6.0, "vMax": 6.0, **p.controller,
+                  "x": plant["x0"]}  # the controller's first sample sees x(t0)
+    if controller.get("tauModel") == DEFAULT_TAU_MODEL:
+        del controller["tauModel"]
+    config = {"plant": plant, "controller": controller,
+              "reference": {"amplitude": float(ref["amplitude"]),
+                            "frequency": float(ref["omega"]) / (2.0 * math.pi)},
+              "stop_time": p.stop_time, "step": p.step, "algorithm": p.algorithm}
+    model = paper_parameters()
     if params is not None:
-        model = AspiParameters.load(params)
-    else:
-        preset = "paper" if preset is None else preset
-        if preset not in PRESETS:
-            raise ValueError(f"[base] preset = {preset!r}: unknown preset (known: "
-                             f"{', '.join(PRESETS)})")
-        model = paper_parameters()
-        if preset == "fast":
-            config["plant"]["tau"] = 1e-3
-            config["controller"]["tauModel"] = 1e-3
-            config["step"] = 1e-4
-    config["plant"]["model"] = _model_dict(model)
-    config["controller"]["model"] = _model_dict(model)
+        from ..paramfile import ActuatorParameters
+
+        actuator = ActuatorParameters.load(params)
+        model = actuator.aspi
+        if actuator.tau is not None:
+            plant["tau"] = controller["tauModel"] = actuator.tau
+        controller["vMin"], controller["vMax"] = actuator.current_limits()
+        config["step"] = actuator.default_step()
+    plant["model"] = model.to_dict()
+    controller["model"] = model.to_dict()
     return config
