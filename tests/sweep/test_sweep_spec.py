@@ -207,3 +207,20 @@ def test_a_parameter_file_sets_the_actuator_of_both_fmus(tmp_path):
     assert (config["controller"]["vMin"], config["controller"]["vMax"]) == \
         actuator.current_limits()
     assert config["step"] == actuator.default_step() and config["stop_time"] == 1.0
+
+
+def test_the_time_scale_claim_fails_when_a_run_inside_the_step_rule_chatters():
+    from aspifmu.experiments import timescale_sweep
+
+    data = np.zeros(3, dtype=[("tau", float), ("step", float), ("h_over_tau", float),
+                              ("funnel_held", bool), ("funnel_resets", float),
+                              ("e_late_max", float), ("chatter", float), ("failed", bool)])
+    data["h_over_tau"] = [0.01, 0.05, 0.5]
+    data["funnel_held"] = [True, True, False]       # outside the rule a failure is allowed
+    data["chatter"] = [0.0, 0.01, 0.9]
+    spec = timescale_sweep.spec()
+    assert [c.holds for c in timescale_sweep.assess(data, spec)] == [True, True]
+    data["chatter"][1] = 0.2
+    assert timescale_sweep.assess(data, spec)[1].holds is False
+    data["failed"][2] = True
+    assert timescale_sweep.assess(data, spec)[0].holds is False

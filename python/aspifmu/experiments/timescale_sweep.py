@@ -80,17 +80,22 @@ def run(fmus, *, identification=None, workers=2, progress=None):
 
 def assess(data, sweep):
     """The claims of the map (checks of this project: the paper has no such map)."""
-    ok = data[~data["failed"]]
-    smooth = ok[ok["funnel_held"] & (ok["chatter"] <= CHATTER_LIMIT)]
+    from ..paramfile import STEP_PER_TAU
+
+    good = data["funnel_held"] & (data["chatter"] <= CHATTER_LIMIT) & ~data["failed"]
+    smooth = data[good]
     largest = f"{smooth['h_over_tau'].max():.3g}" if len(smooth) else "none"
     follows = "tau_model = tau" if "tau_model" in sweep.constants else "default tauModel"
+    inside = data["h_over_tau"] <= 1.0 / STEP_PER_TAU * (1 + 1e-9)
     return [
         Claim(f"sweep of {len(data)} runs on a local Dask cluster", "every run has its row",
               f"{len(data) - int(data['failed'].sum())} of {len(data)} runs without error",
               Kind.CHECK, bool(not data["failed"].any()), "", FIGURE),
-        Claim(f"funnel held, chatter <= {CHATTER_LIMIT:.0%} ({follows})", "(not in the paper)",
-              f"{len(smooth)} of {len(data)} runs; largest h/tau among them {largest}",
-              Kind.CHECK, None, "", FIGURE),
+        Claim(f"funnel held, chatter <= {CHATTER_LIMIT:.0%}, wherever h/tau <= 1/{STEP_PER_TAU:g} "
+              f"({follows})", "every such run (the default step rule of a parameter file)",
+              f"{int(np.sum(good & inside))} of {int(np.sum(inside))} runs; in all "
+              f"{len(smooth)} of {len(data)}, largest h/tau {largest}",
+              Kind.CHECK, bool(np.all(good[inside])), "", FIGURE),
     ]
 
 
