@@ -123,35 +123,28 @@ def open_loop(fmus, dataset, model, reference, step=OPEN_LOOP_STEP, progress=Non
 def closed_loop(fmus, dataset, model, adaptation=True, progress=None):
     """One closed loop with ``model`` in the controller's inverse (mode 1; adaptation
     off: the three adaptation gains 0) around the data set's true actuator (ideal
-    sensor); returns the tracking series on the sample grid."""
+    sensor); returns the tracking series on the sample grid, with ``funnelResets``."""
+    from ..reference import Sine
+    from .closed_loop import run_loop
+
     cl = dataset.closed_loop
-    a, w = float(cl["amplitude"]), float(cl["omega"])
     extra = dict(cl["controller"], x=float(cl["x0"]))
     if not adaptation:
         extra.update(ADAPTATION_OFF)
-    instances = [("controller", CONTROLLER, _controller_start(model, dataset, 1, extra)),
-                 ("plant", ACTUATOR, dataset.plant_start(x0=float(cl["x0"])))]
-    with open_system(fmus, instances) as system:
-        system.connect("plant.x", "controller.x")
-        system.connect("controller.v", "plant.v")
-        system.set_input("controller.xd", lambda t: a * np.sin(w * t))
-        system.set_input("controller.dxd", lambda t: a * w * np.cos(w * t))
-        with warnings.catch_warnings():
-            # a funnel exit is this experiment's result (its table's columns), not a fault
-            warnings.filterwarnings("ignore", message=r"(?s)FMU warnings.*left the funnel",
-                                    category=RuntimeWarning)
-            res = simulate(system, float(cl["stop_time"]), float(cl["step"]),
-                           progress=progress)
-    names = res.dtype.names
-    out = np.empty(len(res) - 1, dtype=[("time", float), ("e", float), ("funnelLow", float),
-                                        ("funnelUp", float), ("v", float), ("inFunnel", bool),
-                                        ("funnelResets", float)])
-    t = res["time"][:-1]
-    out["time"] = t
-    out["e"] = res["plant.x"][:-1] - a * np.sin(w * t)
-    for n in ("funnelLow", "funnelUp", "v", "inFunnel"):
-        out[n] = res[f"controller.{n}"][1:]
-    if "controller.funnelResets" in names:
+    with warnings.catch_warnings():
+        # a funnel exit is this experiment's result (its table's columns), not a fault
+        warnings.filterwarnings("ignore", message=r"(?s)FMU warnings.*funnel",
+                                category=RuntimeWarning)
+        res, track = run_loop(fmus, _controller_start(model, dataset, 1, extra),
+                              dataset.plant_start(x0=float(cl["x0"])),
+                              Sine(float(cl["amplitude"]), float(cl["omega"])),
+                              float(cl["stop_time"]), float(cl["step"]), progress=progress)
+    fields = ("time", "e", "funnelLow", "funnelUp", "v", "inFunnel")
+    out = np.empty(len(track), dtype=[(n, track.dtype[n]) for n in fields]
+                   + [("funnelResets", float)])
+    for n in fields:
+        out[n] = track[n]
+    if "controller.funnelResets" in res.dtype.names:
         out["funnelResets"] = res["controller.funnelResets"][1:]
     else:  # each exit from the funnel is one re-initialisation of a recovering controller
         exits = np.diff(np.r_[1, out["inFunnel"].astype(int)]) < 0
