@@ -224,3 +224,31 @@ def test_the_time_scale_claim_fails_when_a_run_inside_the_step_rule_chatters():
     assert timescale_sweep.assess(data, spec)[1].holds is False
     data["failed"][2] = True
     assert timescale_sweep.assess(data, spec)[0].holds is False
+
+
+def test_the_summary_counts_and_names_the_worst_cases(tmp_path):
+    import pyarrow as pa
+    from aspifmu.sweep import pass_fail_map, summary
+    from aspifmu.sweep.store import schema
+    from aspifmu.sweep.tasks import failed_row
+
+    spec = Spec(factors={"weight_scale": [0.9, 1.1], "noise_std": [0.0, 0.05]},
+                plot={"x": "weight_scale", "y": "noise_std"})
+    ok = {"funnel_resets": 0, "e_late_rms": 0.05, "max_abs_v": 3.0,
+          "saturated_fraction": 0.0, "chatter": 0.0, "error": None}
+    rows = [{"run_id": "a", "index": 0, "weight_scale": 0.9, "noise_std": 0.0, **ok,
+             "funnel_held": True, "e_late_max": 0.1},
+            {"run_id": "b", "index": 1, "weight_scale": 0.9, "noise_std": 0.05, **ok,
+             "funnel_held": False, "e_late_max": 2.5},
+            {"run_id": "c", "index": 2, "weight_scale": 1.1, "noise_std": 0.0, **ok,
+             "funnel_held": True, "e_late_max": 0.2},
+            {"run_id": "d", "index": 3, "weight_scale": 1.1, "noise_std": 0.05,
+             **failed_row("FMUError: refused\nFMU log:\n  vMax = -7: must be > vMin")}]
+    table = pa.Table.from_pylist(rows, schema=schema({"weight_scale": "real",
+                                                      "noise_std": "real"}))
+    text = summary(table, spec).splitlines()
+    assert text[0] == "4 runs: 2 held the funnel, 1 did not, 1 failed"
+    assert "run 3 [d]" in text[3] and "vMax = -7: must be > vMin" in text[3]
+    assert "run 1 [b]" in text[4] and "NOT held" in text[4] and "2.5 um" in text[4]
+    path = pass_fail_map(table, spec, tmp_path / "map.png")
+    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -45,7 +45,9 @@ def summary(table: pa.Table, spec, worst: int = 5) -> str:
     for r in ranked[:worst]:
         factors = ", ".join(f"{k} = {_fmt(r[k])}" for k in spec.swept)
         if r["error"] is not None:
-            what = "FAILED: " + r["error"].splitlines()[0][:160]
+            msg = [part.strip() for part in r["error"].splitlines() if part.strip()]
+            # the first line says which call failed, the last one (the FMU's log) why
+            what = "FAILED: " + msg[0][:160] + (f" ... {msg[-1][:160]}" if len(msg) > 1 else "")
         else:
             what = (f"{'held' if r['funnel_held'] else 'NOT held'} "
                     f"(resets {r['funnel_resets']}), late max |e| {r['e_late_max']:.4g} um, "
