@@ -27,6 +27,7 @@ SUBCOMMANDS = [
     "identify",
     "simulate",
     "sweep",
+    "ssp",
 ]
 
 

@@ -1,0 +1,33 @@
+"""``aspifmu ssp [--preset paper|fast] [--out closed_loop.ssp]``: the closed loop as an SSP
+1.0 archive (reference, controller and plant FMUs, connections, the preset's start values
+and step), for OMSimulator, OMEdit and other SSP tools (`aspifmu.ssp`)."""
+
+from __future__ import annotations
+
+from ._common import build_or_reuse_fmus
+
+__all__ = ["add_parser", "run"]
+
+
+def add_parser(subparsers):
+    """Register ``ssp`` on the argparse `subparsers`."""
+    s = subparsers.add_parser("ssp", help="write the closed loop as an SSP archive",
+                              description="Write the closed loop (reference, controller, plant) as an "
+                                          "SSP 1.0 archive with the preset's start values and step.")
+    s.add_argument("--preset", default="paper",
+                   help="a shipped preset (paper, fast) or a preset JSON file (default paper)")
+    s.add_argument("--out", default="closed_loop.ssp", help="the archive to write (default closed_loop.ssp)")
+    s.add_argument("--fmu-dir", default="build/fmus", help="where the FMUs are built (default build/fmus)")
+    s.set_defaults(func=run)
+    return s
+
+
+def run(args):
+    """Write the archive and name it; 0."""
+    from .. import presets
+    from ..ssp import write_ssp
+
+    preset = presets.load(args.preset)
+    path = write_ssp(args.out, preset, fmus=build_or_reuse_fmus(args.fmu_dir))
+    print(f"{path}: preset {preset.name}, step {preset.step:g} s, stop {preset.stop_time:g} s")
+    return 0
