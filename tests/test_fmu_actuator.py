@@ -326,7 +326,7 @@ def test_blob_layout_is_documented(unzipdir):
     s.free()
     assert blob[:8] == b"ASPIFMUS"
     version, state_version, _model_hash, payload = struct.unpack_from("<IIQQ", blob, 8)
-    assert (version, state_version) == (2, 1)
+    assert (version, state_version) == (2, 2)
     assert len(blob) == 32 + payload + 8
     assert struct.unpack_from("<Q", blob, 32 + payload)[0] == fnv1a(blob[:32 + payload])
 
@@ -670,8 +670,8 @@ def test_outputs_are_never_non_finite(unzipdir):
     decay, gain = math.exp(-1e-3 / TAU), -math.expm1(-1e-3 / TAU)
     assert s.get("x") == pytest.approx(decay * 1.0 + gain * s.get("u"), rel=1e-15)
     s.free()
-    # a start value whose model output overflows is refused at initialization (as doStep
-    # refuses a step that would make an output non-finite), naming the output
+    # a start value beyond the input range (where Pi[v] could overflow) is refused at
+    # initialization, naming the input
     for when in ("exit", "get"):
         s = Slave(unzipdir)
         s.set(v=1e308)
@@ -681,7 +681,7 @@ def test_outputs_are_never_non_finite(unzipdir):
             assert s.status("fmi2GetReal", s.c, (ctypes.c_uint * 1)(11), 1, (ctypes.c_double * 1)()) == fmi2Error
         else:
             assert s.status("fmi2ExitInitializationMode", s.c) == fmi2Error
-        assert "output u (vr 11) would be " in s.last_error(), s.messages
+        assert "v = 1e+308: the input must be finite and within +-1e+12 A" in s.last_error(), s.messages
         s.fmu.reset()
         s.init(v=5.0)
         assert math.isfinite(s.get("u"))

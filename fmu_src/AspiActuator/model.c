@@ -15,6 +15,7 @@
  *   step: there is no direct feedthrough.
  * This is first_order_filter's convention (dynamics.h): with v_0 = the start value,
  * v_k set before the k-th step of size h, x_k = x(t0 + k h) and u_k = Pi[v_0..v_k]. */
+#include <float.h>
 #include <math.h>
 #include <stddef.h>
 #include <stdio.h>
@@ -39,6 +40,8 @@ typedef struct {
     double x_true;  /* displacement before the sensor */
     AspiMemory mem;
     SensorRng rng;
+    double zoh_h;   /* step size the coefficients zoh were computed for (0: none yet) */
+    FirstOrderStep zoh;
 } ActuatorData;
 
 #define MODEL_DATA ActuatorData
@@ -70,23 +73,26 @@ static void reset(void *data)
     d->u = 0.0;
 }
 
-/* The parameters and the input as fmi2ExitInitializationMode requires them. */
+/* The parameters as fmi2ExitInitializationMode requires them. */
 static int check_parameters(const ActuatorData *d, char *msg, size_t msg_size)
 {
     if (aspi_params_check(&d->prm, msg, msg_size) != 0) return MODEL_ERROR;
-    if (!isfinite(d->tau) || d->tau <= 0.0) {
-        snprintf(msg, msg_size, "tau = %g: the time constant must be finite and > 0", d->tau);
-        return MODEL_ERROR;
-    }
-    if (!isfinite(d->x0)) {
-        snprintf(msg, msg_size, "x0 = %g: the initial displacement must be finite", d->x0);
-        return MODEL_ERROR;
-    }
+    if (!(d->tau > 0.0 && d->tau <= ASPI_PARAM_LIMIT))
+        return model_error(msg, msg_size, "tau = %g: the time constant must be finite, > 0 and <= %g", d->tau,
+                           ASPI_PARAM_LIMIT);
+    if (!(fabs(d->x0) <= ASPI_PARAM_LIMIT))
+        return model_error(msg, msg_size, "x0 = %g: the initial displacement must be finite and within +-%g",
+                           d->x0, ASPI_PARAM_LIMIT);
     if (sensor_check(d->sensorResolution, d->noiseStd, msg, msg_size) != 0) return MODEL_ERROR;
-    if (!isfinite(d->v)) {
-        snprintf(msg, msg_size, "v = %g: the input must be finite", d->v);
-        return MODEL_ERROR;
-    }
+    return MODEL_OK;
+}
+
+/* The input as a step takes it: within it Pi[v] cannot overflow (ASPI_PARAM_LIMIT). */
+static int check_input(const ActuatorData *d, char *msg, size_t msg_size)
+{
+    if (!(fabs(d->v) <= ASPI_PARAM_LIMIT))
+        return model_error(msg, msg_size, "v = %g: the input must be finite and within +-%g A", d->v,
+                           ASPI_PARAM_LIMIT);
     return MODEL_OK;
 }
 
@@ -94,32 +100,53 @@ static int initialize(void *data, double t0, char *msg, size_t msg_size)
 {
     ActuatorData *d = (ActuatorData *)data;
     (void)t0;
-    if (check_parameters(d, msg, msg_size) != MODEL_OK) return MODEL_ERROR;
+    if (check_parameters(d, msg, msg_size) != MODEL_OK || check_input(d, msg, msg_size) != MODEL_OK)
+        return MODEL_ERROR;
     aspi_memory_reset(&d->mem);
     sensor_rng_seed(&d->rng, d->seed);
     d->u = aspi_commit(&d->prm, &d->mem, d->v);
     d->x_true = d->x0;
     d->x = sensor_measure(d->x_true, d->sensorResolution, d->noiseStd, &d->rng);
+    d->zoh_h = 0.0;
     return MODEL_OK;
 }
 
+/* The invariants A1-A6 of docs/fmu-state.md. */
 static int validate_state(const void *data, double t0, char *msg, size_t msg_size)
 {
     const ActuatorData *d = (const ActuatorData *)data;
+    FirstOrderStep k;
     (void)t0;
-    return check_parameters(d, msg, msg_size);
+    if (check_parameters(d, msg, msg_size) != MODEL_OK) return MODEL_ERROR;
+    if (aspi_memory_check(&d->prm, &d->mem, msg, msg_size) != 0) return MODEL_ERROR;
+    if (d->u != aspi_eval(&d->prm, &d->mem, d->mem.v))
+        return model_error(msg, msg_size, "u = %g is not Pi = %g at the last committed input v = %g", d->u,
+                           aspi_eval(&d->prm, &d->mem, d->mem.v), d->mem.v);
+    if (!isfinite(d->x_true) ||
+        !(fabs(d->x - d->x_true) <= SENSOR_GAUSSIAN_MAX * d->noiseStd + d->sensorResolution +
+                                    4.0 * DBL_EPSILON * fabs(d->x_true)))
+        return model_error(msg, msg_size, "x = %g is not a measurement of the true displacement %g "
+                           "(noiseStd = %g, sensorResolution = %g)", d->x, d->x_true, d->noiseStd,
+                           d->sensorResolution);
+    if (sensor_rng_check(&d->rng, d->seed, d->noiseStd, msg, msg_size) != 0) return MODEL_ERROR;
+    k = first_order_coefficients(d->zoh_h, d->tau);
+    if (d->zoh_h != 0.0 && !(d->zoh_h > 0.0 && k.decay == d->zoh.decay && k.gain == d->zoh.gain))
+        return model_error(msg, msg_size, "cached step coefficients (h = %g) are not those of tau = %g",
+                           d->zoh_h, d->tau);
+    return MODEL_OK;
 }
 
 static int do_step(void *data, double t, double h, char *msg, size_t msg_size)
 {
     ActuatorData *d = (ActuatorData *)data;
-    FirstOrderStep k;
     (void)t;
-    (void)msg;
-    (void)msg_size;
+    if (check_input(d, msg, msg_size) != MODEL_OK) return MODEL_ERROR; /* nothing changed yet */
+    if (h != d->zoh_h) { /* h rarely changes: exp and expm1 once per step size */
+        d->zoh = first_order_coefficients(h, d->tau);
+        d->zoh_h = h;
+    }
     d->u = aspi_commit(&d->prm, &d->mem, d->v);
-    k = first_order_coefficients(h, d->tau);
-    d->x_true = first_order_step(k, d->x_true, d->u);
+    d->x_true = first_order_step(d->zoh, d->x_true, d->u);
     d->x = sensor_measure(d->x_true, d->sensorResolution, d->noiseStd, &d->rng);
     return MODEL_OK;
 }
@@ -131,7 +158,7 @@ static const ModelInterface model = {
                    "followed by first-order dynamics and a quantising, noisy displacement sensor "
                    "(Li, Su, Chen 2014)",
     .data_size = sizeof(ActuatorData),
-    .state_version = 1,
+    .state_version = 2,
     .variables = variables,
     .n_variables = sizeof variables / sizeof variables[0],
     .default_step = 1e-3,

@@ -11,6 +11,7 @@
  * fmi2ExitInitializationMode the outputs are computed for t0 from the inputs then set,
  * without moving the inverse's memory or the estimates (the first doStep recomputes
  * the same values when the inputs are unchanged). */
+#include <float.h>
 #include <math.h>
 #include <stddef.h>
 #include <stdio.h>
@@ -106,9 +107,8 @@ static int check_inputs(const ControllerData *d, char *msg, size_t msg_size)
     size_t i;
     for (i = 0; i < sizeof in / sizeof in[0]; i++)
         if (!isfinite(in[i].value)) {
-            snprintf(msg, msg_size, "%s = %g: input must be a finite number", in[i].name,
-                     in[i].value);
-            return MODEL_ERROR;
+            return model_error(msg, msg_size, "%s = %g: input must be a finite number", in[i].name,
+                               in[i].value);
         }
     return MODEL_OK;
 }
@@ -181,11 +181,45 @@ static int initialize(void *data, double t0, char *msg, size_t msg_size)
     return MODEL_OK;
 }
 
+/* The invariants C1-C6 of docs/fmu-state.md. */
 static int validate_state(const void *data, double t0, char *msg, size_t msg_size)
 {
     const ControllerData *d = (const ControllerData *)data;
-    (void)t0;
-    return check_parameters(d, msg, msg_size);
+    const PpcParams *p = &d->ppc;
+    PpcState initial;
+    if (check_parameters(d, msg, msg_size) != MODEL_OK)
+        return MODEL_ERROR;
+    if (aspi_memory_check(&d->est, &d->mem, msg, msg_size) != 0)
+        return MODEL_ERROR;
+    if (!(d->st.zetaHat >= p->zetaMin && d->st.zetaHat <= p->zetaMax && d->st.DHat >= 0.0 &&
+          d->st.DHat <= p->DMax && fabs(d->st.aHat) <= ASPI_PPC_LIMIT))
+        return model_error(msg, msg_size, "estimates zetaHat = %g, DHat = %g, aHat = %g: outside their "
+                           "projection bounds", d->st.zetaHat, d->st.DHat, d->st.aHat);
+    ppc_reset(p, &initial);
+    if (d->mode == 0 && (d->st.zetaHat != initial.zetaHat || d->st.aHat != initial.aHat ||
+                         d->st.DHat != initial.DHat || d->st.warned))
+        return model_error(msg, msg_size, "mode = 0 (no adaptation) but the estimates moved");
+    if ((unsigned)d->st.inFunnel > 1u || (unsigned)d->st.warned > 1u || (d->st.warned && d->st.inFunnel))
+        return model_error(msg, msg_size, "funnel flags inFunnel = %d, warned = %d are inconsistent",
+                           d->st.inFunnel, d->st.warned);
+    if (d->t0 != t0)
+        return model_error(msg, msg_size, "the performance function starts at %g, not at startTime = %g",
+                           d->t0, t0);
+    if (!(d->v >= p->vMin && d->v <= p->vMax))
+        return model_error(msg, msg_size, "v = %g: outside [vMin, vMax] = [%g, %g]", d->v, p->vMin, p->vMax);
+    if (!(d->rho >= p->rhoInf && d->rho <= p->rho0 * (1.0 + 4.0 * DBL_EPSILON)) || d->funnelLow != p->Mlow * d->rho ||
+        d->funnelUp != p->Mup * d->rho)
+        return model_error(msg, msg_size, "rho = %g, funnelLow = %g, funnelUp = %g: not a funnel of "
+                           "rho0 = %g, rhoInf = %g, Mlow = %g, Mup = %g", d->rho, d->funnelLow, d->funnelUp,
+                           p->rho0, p->rhoInf, p->Mlow, p->Mup);
+    if (!(d->zetaHat >= p->zetaMin && d->zetaHat <= p->zetaMax && d->DHat >= 0.0 && d->DHat <= p->DMax &&
+          fabs(d->aHat) <= ASPI_PPC_LIMIT))
+        return model_error(msg, msg_size, "outputs zetaHat = %g, DHat = %g, aHat = %g: outside their "
+                           "projection bounds", d->zetaHat, d->DHat, d->aHat);
+    if (d->inverseEvaluations < 0 || d->inverseEvaluations > ASPI_INVERSE_MAX_ITER)
+        return model_error(msg, msg_size, "inverseEvaluations = %d: outside 0..%d", d->inverseEvaluations,
+                           ASPI_INVERSE_MAX_ITER);
+    return MODEL_OK;
 }
 
 static int do_step(void *data, double t, double h, char *msg, size_t msg_size)

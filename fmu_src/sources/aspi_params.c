@@ -4,52 +4,62 @@
 #include <math.h>
 #include <stdio.h>
 
-static int fail(char *msg, size_t n, const char *fmt, const char *name, int index, double value,
-                const char *why)
+static int fail(char *msg, size_t n, const char *name, int index, double value, const char *why)
 {
     if (msg && n > 0) {
-        char field[32];
         if (index > 0)
-            snprintf(field, sizeof field, "%s[%d]", name, index);
+            snprintf(msg, n, "%s[%d] = %g: %s", name, index, value, why);
         else
-            snprintf(field, sizeof field, "%s", name);
-        snprintf(msg, n, fmt, field, value, why);
+            snprintf(msg, n, "%s = %g: %s", name, value, why);
     }
     return 1;
 }
 
-#define FAIL(name, index, value, why) fail(msg, msg_size, "%s = %g: %s", name, index, value, why)
+#define FAIL(name, index, value, why) fail(msg, msg_size, name, index, value, why)
+
+/* finite, within +-ASPI_PARAM_LIMIT and at least lo (> lo when strict) */
+static int in_range(double value, double lo, int strict)
+{
+    return isfinite(value) && fabs(value) <= ASPI_PARAM_LIMIT && (strict ? value > lo : value >= lo);
+}
 
 int aspi_params_check(const AspiParams *prm, char *msg, size_t msg_size)
 {
+    char why[200];
     int i;
     if (msg && msg_size > 0) msg[0] = '\0';
     if (prm->nPlay < 0 || prm->nPlay > ASPI_MAX_PLAY)
         return FAIL("nPlay", 0, (double)prm->nPlay, "number of plays must be in 0..16");
     if (prm->nShift < 0 || prm->nShift > ASPI_MAX_SHIFT)
         return FAIL("nShift", 0, (double)prm->nShift, "number of shifts must be in 0..8");
-    if (!isfinite(prm->p0) || prm->p0 <= 0.0)
-        return FAIL("p0", 0, prm->p0, "the linear weight must be finite and > 0");
+    if (!in_range(prm->p0, 0.0, 1))
+        return FAIL("p0", 0, prm->p0, "the linear weight must be finite, > 0 and <= 1e12");
     for (i = 0; i < prm->nPlay; ++i) {
-        if (!isfinite(prm->p[i]) || prm->p[i] < 0.0)
-            return FAIL("p", i + 1, prm->p[i], "play weights must be finite and >= 0");
-        if (!isfinite(prm->r[i]) || prm->r[i] < 0.0)
-            return FAIL("r", i + 1, prm->r[i], "play thresholds must be finite and >= 0");
-        if (i > 0 && prm->r[i] < prm->r[i - 1])
-            return FAIL("r", i + 1, prm->r[i], "play thresholds must be sorted (non-decreasing)");
+        if (!in_range(prm->p[i], 0.0, 0))
+            return FAIL("p", i + 1, prm->p[i], "play weights must be finite, >= 0 and <= 1e12");
+        if (!in_range(prm->r[i], 0.0, 0))
+            return FAIL("r", i + 1, prm->r[i], "play thresholds must be finite, >= 0 and <= 1e12");
+        if (i > 0 && prm->r[i] < prm->r[i - 1]) {
+            /* name the neighbour and nPlay too: either threshold may be the wrong one, or
+             * nPlay may take in unset slots (thresholds 0) */
+            snprintf(why, sizeof why, "play thresholds must be sorted (non-decreasing), but r[%d] = %g is "
+                     "larger (thresholds r[1..%d] are in use: nPlay = %d)", i, prm->r[i - 1], prm->nPlay,
+                     prm->nPlay);
+            return FAIL("r", i + 1, prm->r[i], why);
+        }
     }
     for (i = 0; i < prm->nShift; ++i) {
-        if (!isfinite(prm->q[i]) || prm->q[i] < 0.0)
-            return FAIL("q", i + 1, prm->q[i], "shift weights must be finite and >= 0");
-        if (!isfinite(prm->c[i]) || prm->c[i] <= 0.0)
-            return FAIL("c", i + 1, prm->c[i], "shift slopes must be finite and > 0");
+        if (!in_range(prm->q[i], 0.0, 0))
+            return FAIL("q", i + 1, prm->q[i], "shift weights must be finite, >= 0 and <= 1e12");
+        if (!in_range(prm->c[i], 0.0, 1))
+            return FAIL("c", i + 1, prm->c[i], "shift slopes must be finite, > 0 and <= 1e12");
     }
-    if (!isfinite(prm->g1) || prm->g1 < 0.0)
-        return FAIL("g1", 0, prm->g1, "must be finite and >= 0 (g(v) = -g1 v^2 + g2 is concave)");
-    if (!isfinite(prm->g2) || prm->g2 < 0.0)
-        return FAIL("g2", 0, prm->g2, "must be finite and >= 0");
-    if (!isfinite(prm->R1) || prm->R1 <= 0.0)
-        return FAIL("R1", 0, prm->R1, "the saturation bound must be finite and > 0");
+    if (!in_range(prm->g1, 0.0, 0))
+        return FAIL("g1", 0, prm->g1, "must be finite, >= 0 and <= 1e12 (g(v) = -g1 v^2 + g2 is concave)");
+    if (!in_range(prm->g2, 0.0, 0))
+        return FAIL("g2", 0, prm->g2, "must be finite, >= 0 and <= 1e12");
+    if (!in_range(prm->R1, 0.0, 1))
+        return FAIL("R1", 0, prm->R1, "the saturation bound must be finite, > 0 and <= 1e12");
     return 0;
 }
 

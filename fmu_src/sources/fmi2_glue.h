@@ -124,7 +124,7 @@ typedef struct {
     unsigned int log_mask;
     GlueState g;
     void *data;                   /* model data */
-    void *scratch;                /* copy for rollback and init-mode evaluation */
+    void *scratch;                /* for init-mode evaluation and checking a loaded blob */
     FmuStateObj *states;          /* FMU states owned by this instance */
     char msg[MSG_SIZE];           /* model messages */
     Lookup *lookup;               /* own allocation: keeps the instance small */
@@ -164,6 +164,10 @@ double *glue_real_at(void *data, const ModelVariable *v);
 /* The first Real output of data that is not finite, or NULL: no call ever hands out a
  * NaN or an infinity as an output. */
 const ModelVariable *glue_nonfinite_output(const Instance *inst, const void *data);
+
+/* The first variable of data with a value no fmi2Set or step leaves in a serialized state:
+ * a Real that is not finite, a Boolean that is not 0 or 1 (docs/fmu-state.md, V1 and V2). */
+const ModelVariable *glue_invalid_value(const Instance *inst, const void *data);
 
 /* ---- fmi2_glue_state.c */
 

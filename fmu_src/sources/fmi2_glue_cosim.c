@@ -37,7 +37,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
 {
     const ModelInterface *m;
     const ModelVariable *bad;
-    double t = currentCommunicationPoint, h = communicationStepSize;
+    double t = currentCommunicationPoint, h = communicationStepSize, end = t + h;
     size_t i;
     int rc;
     ENTER(fmi2DoStep);
@@ -48,31 +48,39 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
     if (!isfinite(t) || fabs(t - inst->g.time) > glue_time_tolerance(inst->g.time))
         return glue_fail(inst, __func__, "currentCommunicationPoint = %.17g differs from the FMU's time %.17g", t,
                          inst->g.time);
+    if (!isfinite(end))
+        return glue_fail(inst, __func__, "the step would end at t = %g: currentCommunicationPoint + "
+                         "communicationStepSize must be finite", end);
+    if (!(end > inst->g.time))
+        return glue_fail(inst, __func__, "communicationStepSize = %g does not advance the time %.17g (it is below "
+                         "the resolution of the time as a double)", h, inst->g.time);
+    if (inst->g.stop_defined && end > inst->g.stop_time + glue_time_tolerance(inst->g.stop_time))
+        return glue_fail(inst, __func__, "the step would end at t = %.16g, beyond stopTime = %.16g of "
+                         "fmi2SetupExperiment", end, inst->g.stop_time);
     for (i = 0; i < inst->lookup->n_real_inputs; i++) {
         const ModelVariable *v = &m->variables[inst->lookup->real_inputs[i]];
         if (!isfinite(*glue_real_at(inst->data, v)))
             return glue_fail(inst, __func__, "input %s (vr %u) = %g is not finite; the step was not taken", v->name,
                              v->vr, *glue_real_at(inst->data, v));
     }
-    memcpy(inst->scratch, inst->data, m->data_size);
+    /* The model checks before it changes anything (model.h), and validation at
+     * initialisation and deserialization keeps its outputs finite: no rollback copy. */
     inst->msg[0] = '\0';
     rc = m->do_step(inst->data, t, h, inst->msg, sizeof inst->msg);
     if (rc == MODEL_ERROR) {
-        memcpy(inst->data, inst->scratch, m->data_size);
         inst->g.last_step_status = fmi2Error;
-        return glue_fail(inst, __func__, "step from t = %.17g with h = %g failed, state restored: %s", t, h,
+        return glue_fail(inst, __func__, "step from t = %.17g with h = %g refused, state unchanged: %s", t, h,
                          inst->msg[0] ? inst->msg : "model error");
     }
     bad = glue_nonfinite_output(inst, inst->data);
-    if (bad) {
-        double value = *glue_real_at(inst->data, bad);
-        memcpy(inst->data, inst->scratch, m->data_size);
+    if (bad) { /* cannot happen after validation: a defect of the model, reported as such */
         inst->g.last_step_status = fmi2Error;
-        return glue_fail(inst, __func__, "output %s (vr %u) would be %g after the step from t = %.17g; state restored",
-                         bad->name, bad->vr, value, t);
+        return glue_fail(inst, __func__, "model defect: output %s (vr %u) = %g after the step from t = %.17g; "
+                         "the instance must be reset or set to a saved state", bad->name, bad->vr,
+                         *glue_real_at(inst->data, bad), t);
     }
-    inst->g.time = t + h;
-    inst->g.last_successful = inst->g.time;
+    inst->g.time = end;
+    inst->g.last_successful = end;
     if (rc == MODEL_WARNING) {
         glue_log(inst, fmi2Warning, LOG_WARNING, "%s: %s", __func__, inst->msg);
         inst->g.last_step_status = fmi2Warning;
@@ -97,7 +105,8 @@ fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *va
         *value = (fmi2Status)inst->g.last_step_status; /* steps are synchronous */
         return fmi2OK;
     }
-    return fmi2Discard; /* fmi2PendingStatus etc.: not applicable */
+    return glue_discard(inst, __func__, "status kind %d does not apply (only fmi2DoStepStatus: steps are "
+                        "synchronous)", (int)s);
 }
 
 fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value)
@@ -108,15 +117,14 @@ fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *
         *value = inst->g.last_successful;
         return fmi2OK;
     }
-    return fmi2Discard;
+    return glue_discard(inst, __func__, "status kind %d does not apply (only fmi2LastSuccessfulTime)", (int)s);
 }
 
 fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value)
 {
     ENTER(fmi2GetIntegerStatus);
-    (void)s;
     if (!value) return glue_fail(inst, __func__, "value is NULL");
-    return fmi2Discard;
+    return glue_discard(inst, __func__, "status kind %d does not apply (no Integer status)", (int)s);
 }
 
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value)
@@ -127,13 +135,13 @@ fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boo
         *value = fmi2False; /* the slave never asks to end the simulation */
         return fmi2OK;
     }
-    return fmi2Discard;
+    return glue_discard(inst, __func__, "status kind %d does not apply (only fmi2Terminated)", (int)s);
 }
 
 fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value)
 {
     ENTER(fmi2GetStringStatus);
-    (void)s;
     if (!value) return glue_fail(inst, __func__, "value is NULL");
-    return fmi2Discard;
+    return glue_discard(inst, __func__, "status kind %d does not apply (no String status; steps are "
+                        "synchronous)", (int)s);
 }

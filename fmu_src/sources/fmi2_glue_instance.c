@@ -73,6 +73,17 @@ fmi2Status glue_discard(const Instance *inst, const char *fn, const char *fmt, .
     return fmi2Discard;
 }
 
+int model_error(char *msg, size_t msg_size, const char *fmt, ...)
+{
+    va_list ap;
+    if (msg && msg_size > 0) {
+        va_start(ap, fmt);
+        vsnprintf(msg, msg_size, fmt, ap);
+        va_end(ap);
+    }
+    return MODEL_ERROR;
+}
+
 /* ------------------------------------------------------- call sequence ----- */
 
 static const char *state_name(unsigned int s)

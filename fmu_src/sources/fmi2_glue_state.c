@@ -307,8 +307,11 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
      * nothing the instance uses is touched before the blob is accepted */
     data = b + BLOB_HEADER + BLOB_GLUE_PART;
     memcpy(inst->scratch, data, m->data_size);
-    bad = glue_nonfinite_output(inst, inst->scratch);
-    if (bad) return glue_fail(inst, __func__, "inconsistent model state in the blob: output %s is not finite", bad->name);
+    bad = glue_invalid_value(inst, inst->scratch);
+    if (bad)
+        return glue_fail(inst, __func__, "inconsistent model state in the blob: variable %s (vr %u) holds %s",
+                         bad->name, bad->vr, bad->type == MV_REAL ? "a value that is not finite"
+                                                                  : "a Boolean that is neither 0 nor 1");
     inst->msg[0] = '\0';
     if (glue.initialized && m->validate_state(inst->scratch, glue.start_time, inst->msg, sizeof inst->msg) != MODEL_OK)
         return glue_fail(inst, __func__, "inconsistent model state in the blob: %s",

@@ -48,6 +48,18 @@ const ModelVariable *glue_nonfinite_output(const Instance *inst, const void *dat
     return NULL;
 }
 
+const ModelVariable *glue_invalid_value(const Instance *inst, const void *data)
+{
+    size_t i;
+    for (i = 0; i < inst->model->n_variables; i++) {
+        const ModelVariable *v = &inst->model->variables[i];
+        if (v->type == MV_REAL ? !isfinite(*glue_real_at((void *)data, v))
+                               : v->type == MV_BOOLEAN && (unsigned)*int_at((void *)data, v) > 1u)
+            return v;
+    }
+    return NULL;
+}
+
 void glue_write_start_values(Instance *inst)
 {
     const ModelInterface *m = inst->model;

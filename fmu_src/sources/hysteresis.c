@@ -5,12 +5,45 @@
  * through it, so the value committed is bit-identical to the value the inverse solved for. */
 #include "hysteresis.h"
 
+#include <math.h>
+#include <stdio.h>
+
 void aspi_memory_reset(AspiMemory *mem)
 {
     int i;
     for (i = 0; i < ASPI_MAX_PLAY; ++i) mem->w[i] = 0.0;
     for (i = 0; i < ASPI_MAX_SHIFT; ++i) mem->s[i] = 0.0;
     mem->v = 0.0;
+}
+
+int aspi_memory_check(const AspiParams *prm, const AspiMemory *mem, char *msg, size_t msg_size)
+{
+    const char *what = NULL;
+    double value = mem->v;
+    int i, index = 0;
+    if (!isfinite(mem->v) || fabs(mem->v) > ASPI_PARAM_LIMIT) what = "last committed input v";
+    /* committed memories are fixed points of their operator at v (the same operations as commit) */
+    for (i = 0; !what && i < ASPI_MAX_PLAY; ++i)
+        if (i < prm->nPlay ? aspi_play(mem->w[i], mem->v, prm->r[i]) != mem->w[i] : mem->w[i] != 0.0) {
+            what = "play memory w";
+            index = i + 1;
+            value = mem->w[i];
+        }
+    for (i = 0; !what && i < ASPI_MAX_SHIFT; ++i)
+        if (i < prm->nShift ? aspi_shift(mem->s[i], mem->v, prm->c[i]) != mem->s[i] : mem->s[i] != 0.0) {
+            what = "shift memory s";
+            index = i + 1;
+            value = mem->s[i];
+        }
+    if (!what) return 0;
+    if (msg && msg_size > 0) {
+        if (index)
+            snprintf(msg, msg_size, "hysteresis %s[%d] = %g is not a memory the model reaches with its last "
+                     "input v = %g", what, index, value, mem->v);
+        else
+            snprintf(msg, msg_size, "hysteresis %s = %g is not finite or beyond 1e12", what, value);
+    }
+    return 1;
 }
 
 /* Shift part before saturation: sum q_j Psi_j + g(v), and its right derivative. */

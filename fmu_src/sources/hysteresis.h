@@ -6,6 +6,8 @@
 #ifndef ASPI_HYSTERESIS_H
 #define ASPI_HYSTERESIS_H
 
+#include <stddef.h>
+
 #include "aspi_params.h"
 
 typedef struct {
@@ -34,6 +36,12 @@ static inline double aspi_stop(double v, double r)
 {
     return v > r ? r : (v < -r ? -r : v);
 }
+
+/* 0 when mem is a memory the model can reach (docs/fmu-state.md, invariant A2): every
+ * play in use within r_i of the last committed input v, every shift in use at its fixed
+ * point for v, the slots beyond nPlay/nShift 0, |v| <= ASPI_PARAM_LIMIT. Otherwise 1 and
+ * msg names the first inconsistent memory. prm must have passed aspi_params_check. */
+int aspi_memory_check(const AspiParams *prm, const AspiMemory *mem, char *msg, size_t msg_size);
 
 /* All memories to 0 (the initial state of the paper). */
 void aspi_memory_reset(AspiMemory *mem);

@@ -81,6 +81,10 @@ typedef struct {
     int (*validate_state)(const void *data, double t0, char *msg, size_t msg_size);
 } ModelInterface;
 
+/* Writes the printf-style message into msg and returns MODEL_ERROR: for the model
+ * functions above, whose messages begin with the variable to change. */
+int model_error(char *msg, size_t msg_size, const char *fmt, ...);
+
 /* Each model.c defines exactly this function; the glue calls it, and the build calls it
  * in a table-reader library it compiles for that purpose (the FMU binaries export only
  * the fmi2 functions). */

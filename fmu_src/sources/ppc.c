@@ -18,8 +18,9 @@ int ppc_params_check(const PpcParams *prm, char *msg, size_t msg_size)
     };
     size_t i;
     for (i = 0; i < sizeof all / sizeof all[0]; i++)
-        if (!isfinite(all[i].value))
-            FAIL("%s = %g: must be a finite number", all[i].name, all[i].value);
+        if (!isfinite(all[i].value) || fabs(all[i].value) > ASPI_PPC_LIMIT)
+            FAIL("%s = %g: must be a finite number within +-%g", all[i].name, all[i].value,
+                 ASPI_PPC_LIMIT);
     /* gains (a gain of 0 switches that part of the law off) */
     for (i = 0; i < 4; i++)
         if (all[i].value < 0.0)

@@ -37,11 +37,25 @@ int sensor_check(double resolution, double noise_std, char *msg, size_t msg_size
 {
     const char *name = NULL;
     double value = 0.0;
-    if (!isfinite(resolution) || resolution < 0.0) { name = "sensorResolution"; value = resolution; }
-    else if (!isfinite(noise_std) || noise_std < 0.0) { name = "noiseStd"; value = noise_std; }
+    if (!(resolution >= 0.0 && resolution <= SENSOR_LIMIT)) { name = "sensorResolution"; value = resolution; }
+    else if (!(noise_std >= 0.0 && noise_std <= SENSOR_LIMIT)) { name = "noiseStd"; value = noise_std; }
     if (!name) return 0;
     if (msg && msg_size > 0)
-        snprintf(msg, msg_size, "%s = %g: must be finite and >= 0 (0 = ideal sensor)", name, value);
+        snprintf(msg, msg_size, "%s = %g: must be finite, >= 0 and <= %g (0 = ideal sensor)", name, value,
+                 SENSOR_LIMIT);
+    return 1;
+}
+
+int sensor_rng_check(const SensorRng *rng, int seed, double noise_std, char *msg, size_t msg_size)
+{
+    SensorRng fresh;
+    const char *why = NULL;
+    sensor_rng_seed(&fresh, seed);
+    if (rng->key != fresh.key) why = "its key is not that of the seed";
+    else if (rng->counter % 2u != 0u) why = "it drew an odd number of words (each sample takes two)";
+    else if (noise_std == 0.0 && rng->counter != 0u) why = "it drew samples although noiseStd = 0";
+    if (!why) return 0;
+    if (msg && msg_size > 0) snprintf(msg, msg_size, "sensor noise generator (seed = %d): %s", seed, why);
     return 1;
 }
 

@@ -13,6 +13,16 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "aspi_params.h"
+
+/* Largest sensorResolution and noiseStd accepted: far beyond any sensor, and small enough
+ * that x + noise can never overflow (the bound of the model's parameters). */
+#define SENSOR_LIMIT ASPI_PARAM_LIMIT
+
+/* Largest |n| a standard normal sample of sensor_gaussian can have: the uniforms are in
+ * [2^-53, 1], so sqrt(-2 ln 2^-53) = 8.57. */
+#define SENSOR_GAUSSIAN_MAX 8.6
+
 typedef struct {
     uint64_t key;      /* derived from the seed */
     uint64_t counter;  /* number of 64-bit outputs used so far */
@@ -24,9 +34,15 @@ void sensor_rng_seed(SensorRng *rng, int seed);
 /* Next standard normal sample (uses two 64-bit outputs). */
 double sensor_gaussian(SensorRng *rng);
 
-/* Checks the sensor settings. Returns 0 when valid, else non-zero with a message that
- * starts with the variable name ("sensorResolution = -1: ..."). */
+/* Checks the sensor settings (finite, >= 0, at most SENSOR_LIMIT). Returns 0 when valid,
+ * else non-zero with a message that starts with the variable name
+ * ("sensorResolution = -1: ..."). */
 int sensor_check(double resolution, double noise_std, char *msg, size_t msg_size);
+
+/* 0 when rng is a state of the stream of this seed that draws of sensor_measure with this
+ * noise_std can reach (the seed's key, an even number of draws, none without noise);
+ * else 1 and msg says which. */
+int sensor_rng_check(const SensorRng *rng, int seed, double noise_std, char *msg, size_t msg_size);
 
 /* The measurement of x_true (draws one sample when noise_std > 0). */
 double sensor_measure(double x_true, double resolution, double noise_std, SensorRng *rng);
