@@ -20,6 +20,7 @@
 #include <stddef.h>
 #include <stdio.h>
 
+#include "aspi_defaults.h"
 #include "aspi_params.h"
 #include "aspi_variables.h"
 #include "dynamics.h"
@@ -45,8 +46,9 @@ typedef struct {
 } ActuatorData;
 
 #define MODEL_DATA ActuatorData
-/* Defaults: the identified actuator of the paper (docs/model.md §2), tau = 0.1 s.
- * tests/test_fmu_actuator.py checks them against aspi_params_paper(). */
+/* Defaults: aspi_defaults.h, the paper's identified actuator (docs/model.md §2) with
+ * tau = 0.1 s unless built by aspifmu build --params. tests/test_fmu_actuator.py checks
+ * them against aspi_params_paper(). */
 static const ModelVariable variables[] = {
     REAL_INPUT("v", v, 0, 0.0, "A", "coil current, held over each step"),
     REAL_OUTPUT("x", x, 10, "um", "measured displacement at the communication point (after the sensor model)"),
@@ -54,7 +56,7 @@ static const ModelVariable variables[] = {
 
     ASPI_MODEL_VARIABLES(prm, ""),
 
-    REAL_PARAMETER("tau", tau, 600, 0.1, "s", "time constant of the dynamics tau dx/dt = -x + u, > 0"),
+    REAL_PARAMETER("tau", tau, 600, ASPI_DEFAULT_TAU, "s", "time constant of the dynamics tau dx/dt = -x + u, > 0"),
     REAL_PARAMETER("x0", x0, 601, 0.0, "um", "initial displacement x(t0)"),
     REAL_PARAMETER("sensorResolution", sensorResolution, 602, 0.0, "um",
                    "quantisation step of the measured x (0 = ideal; the experiment's sensor: 0.03553)"),
@@ -153,7 +155,7 @@ static int do_step(void *data, double t, double h, char *msg, size_t msg_size)
 
 static const ModelInterface model = {
     .identifier = "AspiActuator",
-    .guid = "{b7d3c2a4-6e1f-4a58-9c0d-2f8e7a1b3c95}",
+    .guid = ASPI_ACTUATOR_GUID,
     .description = "Magnetostrictive actuator: asymmetric shifted Prandtl-Ishlinskii (ASPI) hysteresis "
                    "followed by first-order dynamics and a quantising, noisy displacement sensor "
                    "(Li, Su, Chen 2014)",
@@ -161,7 +163,7 @@ static const ModelInterface model = {
     .state_version = 2,
     .variables = variables,
     .n_variables = sizeof variables / sizeof variables[0],
-    .default_step = 1e-3,
+    .default_step = ASPI_DEFAULT_STEP,
     .default_stop = 10.0,
     .reset = reset,
     .initialize = initialize,

@@ -16,6 +16,7 @@
 #include <stddef.h>
 #include <stdio.h>
 
+#include "aspi_defaults.h"
 #include "aspi_params.h"
 #include "aspi_variables.h"
 #include "hysteresis.h"
@@ -70,8 +71,8 @@ static const ModelVariable variables[] = {
     ASPI_MODEL_VARIABLES(est, "estimated model: "),
 
     /* the controller (docs/model.md §8; the paper's experiment values) */
-    REAL_PARAMETER("vMin", ppc.vMin, 600, -6.0, "A", "lower current limit of the inverse"),
-    REAL_PARAMETER("vMax", ppc.vMax, 601, 6.0, "A", "upper current limit of the inverse"),
+    REAL_PARAMETER("vMin", ppc.vMin, 600, ASPI_DEFAULT_V_MIN, "A", "lower current limit of the inverse"),
+    REAL_PARAMETER("vMax", ppc.vMax, 601, ASPI_DEFAULT_V_MAX, "A", "upper current limit of the inverse"),
     REAL_PARAMETER("k1", ppc.k1, 602, 45.0, "1/s", "feedback gain k1"),
     REAL_PARAMETER("etaZeta", ppc.etaZeta, 603, 1.0, "", "adaptation gain eta_zeta of zetaHat"),
     REAL_PARAMETER("GammaA", ppc.GammaA, 604, 1.0, "1/s2", "adaptation gain Gamma_a of aHat"),
@@ -238,7 +239,7 @@ static int do_step(void *data, double t, double h, char *msg, size_t msg_size)
 
 static const ModelInterface model = {
     .identifier = "AspiController",
-    .guid = "{5f0c6b7e-2d1a-4c8e-9a37-3c1e6d0b2a41}",
+    .guid = ASPI_CONTROLLER_GUID,
     .description = "Exact inverse compensator of an estimated asymmetric shifted Prandtl-Ishlinskii "
                    "(ASPI) hysteresis model with a prescribed performance adaptive controller "
                    "(Li, Su, Chen 2014)",
@@ -246,7 +247,7 @@ static const ModelInterface model = {
     .state_version = 1,
     .variables = variables,
     .n_variables = sizeof variables / sizeof variables[0],
-    .default_step = 1e-3,
+    .default_step = ASPI_DEFAULT_STEP,
     .default_stop = 45.0,
     .reset = reset,
     .initialize = initialize,

@@ -28,6 +28,7 @@ SUBCOMMANDS = [
     "simulate",
     "sweep",
     "ssp",
+    "build",
 ]
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-__all__ = ["DeprecatedOption", "build_or_reuse_fmus", "read_columns"]
+__all__ = ["DeprecatedOption", "build_or_reuse_fmus"]
 
 
 class DeprecatedOption(argparse.Action):

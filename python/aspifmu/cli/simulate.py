@@ -1,16 +1,26 @@
-"""``aspifmu simulate [--mode 0|1] [--stop-time S] [--step H]
-[--algorithm gauss-seidel|jacobi] ...``: one co-simulation of the two FMUs.
+"""``aspifmu simulate [--preset NAME] [--params PARAMS.json] [--plant-params ...]
+[--controller-params ...] [--fmus DIR] [--mode 0|1] [--stop-time S] [--step H] ...``: one
+co-simulation of the two FMUs.
 
 AspiController and AspiActuator in the loop of the closed-loop experiment
 (plant.x -> controller.x, controller.v -> plant.v) with xd = A sin(2 pi f t), dxd = its
-derivative. Mode 1: prescribed performance adaptive control; mode 0: the inverse
-compensator alone (it ignores x). Writes every output of both instances as CSV (--out) and
-prints a summary.
+derivative (or the preset's reference). Mode 1: prescribed performance adaptive control;
+mode 0: the inverse compensator alone (it ignores x). Writes every output of both
+instances as CSV (--out) and prints a summary.
+
+Start values, each layer overriding the one before: the run of the paper (tau = 0.1 s,
+x(0) = 1.8 um, 45 s, step 1e-3 s), the preset (--preset, aspifmu.presets), the parameter
+files (--params for both FMUs, --plant-params / --controller-params for one; files of
+aspifmu identify, aspifmu.paramfile), the options given explicitly. With --fmus DIR the FMUs
+in DIR are used as they are (e.g. from aspifmu build --params) and only the preset, files
+and options given are set: without them the run uses the FMUs' own defaults and the
+controller's DefaultExperiment step and stop time.
 """
 
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 
@@ -18,31 +28,45 @@ from ._common import DeprecatedOption, build_or_reuse_fmus
 
 __all__ = ["add_parser", "run"]
 
+PAPER_RUN = {"stop_time": 45.0, "step": 1e-3, "tau": 0.1, "x0": 1.8, "amplitude": 5.0}
+
 
 def add_parser(subparsers):
     """Register ``simulate`` on the argparse `subparsers`."""
     s = subparsers.add_parser("simulate", help="one closed- or open-loop co-simulation",
                               description="One co-simulation of AspiController and AspiActuator.")
-    s.add_argument("--mode", type=int, choices=(0, 1), default=1,
-                   help="controller mode: 0 compensator only, 1 adaptive control (default)")
-    s.add_argument("--stop-time", type=float, default=45.0, help="s (default 45)")
-    s.add_argument("--step", type=float, default=1e-3, help="communication step in s (default 1e-3)")
-    s.add_argument("--algorithm", choices=("gauss-seidel", "jacobi"), default="gauss-seidel")
-    s.add_argument("--amplitude", type=float, default=5.0, help="reference amplitude in um (default 5)")
-    s.add_argument("--frequency", type=float, default=None,
-                   help="reference frequency in Hz (default: 1/(2 pi) in mode 1, as xd = 5 sin t; 1 in mode 0)")
-    s.add_argument("--tau", type=float, default=0.1, help="actuator time constant in s (default 0.1)")
-    s.add_argument("--x0", type=float, default=1.8, help="initial displacement in um (default 1.8)")
-    s.add_argument("--weight-scale", type=float, default=1.0,
-                   help="scale the actuator's true weights p0, p, q (model mismatch; default 1)")
+    s.add_argument("--preset", default=None,
+                   help="start values, step, stop time and reference of a preset: paper, fast "
+                   "or a preset JSON file (docs/presets.md)")
+    s.add_argument("--params", default=None,
+                   help="parameter file (aspifmu identify) for both FMUs: the actuator's twin "
+                   "and the controller's model, tauModel and current limits")
+    s.add_argument("--plant-params", default=None,
+                   help="parameter file for the actuator alone (its model and tau)")
     s.add_argument("--controller-params", default=None, metavar="PARAMS.json",
-                   help="parameter JSON of the controller's model (default: the paper's)")
+                   help="parameter file for the controller alone (model, tauModel, vMin/vMax), "
+                   "or a bare AspiParameters JSON of its model (default: the paper's)")
     s.add_argument("--model", dest="controller_params", action=DeprecatedOption,
                    new="--controller-params")
-    s.add_argument("--noise", type=float, default=0.0, help="sensor noise std in um (default 0)")
-    s.add_argument("--resolution", type=float, default=0.0,
+    s.add_argument("--fmus", default=None,
+                   help="use AspiActuator.fmu and AspiController.fmu in this folder as they "
+                   "are (e.g. from aspifmu build --params) and set only what is asked")
+    s.add_argument("--mode", type=int, choices=(0, 1), default=None,
+                   help="controller mode: 0 compensator only, 1 adaptive control (default)")
+    s.add_argument("--stop-time", type=float, default=None, help="s (default 45)")
+    s.add_argument("--step", type=float, default=None, help="communication step in s (default 1e-3)")
+    s.add_argument("--algorithm", choices=("gauss-seidel", "jacobi"), default=None)
+    s.add_argument("--amplitude", type=float, default=None, help="reference amplitude in um (default 5)")
+    s.add_argument("--frequency", type=float, default=None,
+                   help="reference frequency in Hz (default: 1/(2 pi) in mode 1, as xd = 5 sin t; 1 in mode 0)")
+    s.add_argument("--tau", type=float, default=None, help="actuator time constant in s (default 0.1)")
+    s.add_argument("--x0", type=float, default=None, help="initial displacement in um (default 1.8)")
+    s.add_argument("--weight-scale", type=float, default=1.0,
+                   help="scale the actuator's true weights p0, p, q (model mismatch; default 1)")
+    s.add_argument("--noise", type=float, default=None, help="sensor noise std in um (default 0)")
+    s.add_argument("--resolution", type=float, default=None,
                    help="sensor quantisation in um (default 0; the experiment's: 0.03553)")
-    s.add_argument("--seed", type=int, default=1, help="noise seed (default 1)")
+    s.add_argument("--seed", type=int, default=None, help="noise seed (default 1)")
     s.add_argument("--fmu-dir", default="build/fmus", help="where the FMUs are built (default build/fmus)")
     s.add_argument("--out", default="simulation.csv", help="result CSV (default simulation.csv)")
     s.add_argument("--realtime", action="store_true",
@@ -54,38 +78,117 @@ def add_parser(subparsers):
     return s
 
 
+def _given(**values):
+    return {k: v for k, v in values.items() if v is not None}
+
+
+def _controller_file(path):
+    """Controller start values from a parameter file (model, tauModel, current limits) or
+    from a bare AspiParameters file (the model alone)."""
+    import json
+
+    from .. import AspiParameters, start_values
+    from ..paramfile import FORMAT, ActuatorParameters
+
+    text = Path(path).read_text(encoding="utf-8")
+    try:
+        fmt = json.loads(text).get("format")
+    except (json.JSONDecodeError, AttributeError):
+        fmt = None
+    if fmt == FORMAT:
+        return ActuatorParameters.load(path).controller_start_values()
+    try:
+        return start_values(AspiParameters.from_json(text))
+    except ValueError as exc:
+        raise ValueError(f"{path}: {exc}") from None
+
+
+def _setup(args):
+    """(fmus, plant start values, controller start values, reference, stop, step,
+    algorithm) from the layers of the module docstring."""
+    from .. import paper_parameters, presets, start_values
+    from ..paramfile import ActuatorParameters
+    from ..reference import Sine
+
+    prebuilt = args.fmus is not None
+    if prebuilt:
+        from fmpy import read_model_description
+        folder = Path(args.fmus)
+        fmus = {m: str(folder / f"{m}.fmu") for m in ("AspiActuator", "AspiController")}
+        for path in fmus.values():
+            if not Path(path).is_file():
+                raise ValueError(f"--fmus {folder}: no {Path(path).name} there "
+                                 "(aspifmu build --params ... --out DIR makes both)")
+        exp = read_model_description(fmus["AspiController"]).defaultExperiment
+        run = {"stop_time": float(exp.stopTime), "step": float(exp.stepSize)}
+        plant, ctrl = {}, {}
+    else:
+        fmus = build_or_reuse_fmus(args.fmu_dir)
+        run = dict(PAPER_RUN)
+        plant = {"tau": run["tau"], "x0": run["x0"], "sensorResolution": 0.0, "noiseStd": 0.0,
+                 "seed": 1}
+        ctrl = {"mode": 1, "x": run["x0"]}
+    reference, algorithm = None, "gauss-seidel"
+    if args.preset:
+        p = presets.load(args.preset)
+        run.update(stop_time=p.stop_time, step=p.step)
+        plant.update(p.plant)
+        ctrl.update(p.controller)
+        if "x0" in p.plant:
+            ctrl["x"] = p.plant["x0"]
+        reference, algorithm = p.reference, p.algorithm
+    plant_file = args.plant_params or args.params
+    ctrl_file = args.controller_params or args.params
+    truth = paper_parameters()
+    if plant_file:
+        actuator = ActuatorParameters.load(plant_file)
+        plant.update(actuator.plant_start_values())
+        truth = actuator.aspi
+    if ctrl_file:
+        ctrl.update(_controller_file(ctrl_file))
+    if args.weight_scale != 1.0:
+        s = args.weight_scale
+        plant.update(start_values(truth.replace(p0=truth.p0 * s, p=truth.p * s, q=truth.q * s)))
+    plant.update(_given(tau=args.tau, x0=args.x0, sensorResolution=args.resolution,
+                        noiseStd=args.noise, seed=args.seed))
+    ctrl.update(_given(mode=args.mode, x=args.x0))
+    run.update(_given(stop_time=args.stop_time, step=args.step))
+    algorithm = args.algorithm or algorithm
+    mode = ctrl.get("mode", 1)
+    if reference is None or args.amplitude is not None or args.frequency is not None:
+        freq = args.frequency
+        if freq is None:
+            freq = 1.0 / (2 * math.pi) if mode == 1 else 1.0
+        amplitude = PAPER_RUN["amplitude"] if args.amplitude is None else args.amplitude
+        reference = Sine(amplitude, 2 * math.pi * freq)
+    return fmus, plant, ctrl, reference, run["stop_time"], run["step"], algorithm, mode
+
+
 def run(args):
     """Run the co-simulation, write the CSV, print the summary; 0."""
-    from .. import AspiParameters
     from ..cosim import write_csv
-    from ..experiments.closed_loop import closed_loop
+    from ..experiments.closed_loop import run_loop
     from ..experiments.compensation import compensation_error
 
-    fmus = build_or_reuse_fmus(args.fmu_dir)
-    controller_params = (AspiParameters.load(args.controller_params)
-                         if args.controller_params else None)
-    freq = args.frequency
-    if freq is None:
-        freq = 1.0 / (2 * math.pi) if args.mode == 1 else 1.0
+    fmus, plant, ctrl, reference, stop, step, algorithm, mode = _setup(args)
     stats = {}
-    res, track = closed_loop(
-        fmus, stop_time=args.stop_time, step=args.step, tau=args.tau, x0=args.x0,
-        controller_params=controller_params, resolution=args.resolution, noise=args.noise, seed=args.seed,
-        amplitude=args.amplitude, frequency=freq, algorithm=args.algorithm,
-        weight_scale=args.weight_scale, mode=args.mode,
-        progress=True if args.progress else None, realtime=args.realtime, stats=stats)
+    res, track = run_loop(fmus, ctrl, plant, reference, stop, step, algorithm=algorithm,
+                          progress=True if args.progress else None, realtime=args.realtime,
+                          stats=stats)
     write_csv(res, args.out)
-    window = min(5.0, args.stop_time)
-    late = track["time"] >= args.stop_time - window - 0.5 * args.step
-    residual = np.max(np.abs(compensation_error(res, args.algorithm)))
-    print(f"mode {args.mode}, {args.algorithm}, {len(res) - 1} steps of {args.step:g} s: "
+    window = min(5.0, stop)
+    late = track["time"] >= stop - window - 0.5 * step
+    residual = np.max(np.abs(compensation_error(res, algorithm)))
+    resets = (f", funnel resets: {int(res['controller.funnelResets'][-1])}"
+              if "controller.funnelResets" in res.dtype.names else "")
+    print(f"mode {mode}, {algorithm}, {len(res) - 1} steps of {step:g} s: "
           f"max |x - xd| {np.max(np.abs(track['e'])):.4g} um "
           f"(last {window:g} s: {np.max(np.abs(track['e'][late])):.4g} um), "
           f"max |u - ud| {residual:.3g} um, "
           f"max |v| {np.max(np.abs(track['v'])):.3g} A, "
-          f"in funnel: {'yes' if np.all(track['inFunnel']) else 'no'}")
+          f"in funnel: {'yes' if np.all(track['inFunnel']) else 'no'}{resets}")
     if args.realtime:
-        print(f"real time: loop {stats['loop_time']:.4f} s for {args.stop_time:g} s, "
+        print(f"real time: loop {stats['loop_time']:.4f} s for {stop:g} s, "
               f"{stats['deadline_misses']} of {stats['steps']} steps started more than "
               f"h/2 late, lateness max {stats['lateness_max'] * 1e6:.0f} us, "
               f"p99 {stats['lateness_p99'] * 1e6:.0f} us")

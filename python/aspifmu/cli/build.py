@@ -1,0 +1,49 @@
+"""``aspifmu build [--params PARAMS.json] [--out DIR]``: build both FMUs.
+
+With --params, the FMUs' defaults are the actuator of that parameter file (``aspifmu
+identify`` writes it): AspiActuator is its digital twin (ASPI model and tau),
+AspiController has that model, tauModel = tau and current limits inside the data's current
+range and the model's monotone range; both have the DefaultExperiment step derived from
+tau, the parameter set in their documentation and GUIDs of their own
+(aspifmu.fmubuild.actuator). Without it, the project's default FMUs (the paper's actuator).
+"""
+
+from __future__ import annotations
+
+__all__ = ["add_parser", "run"]
+
+
+def add_parser(subparsers):
+    """Register ``build`` on the argparse `subparsers`."""
+    b = subparsers.add_parser(
+        "build", help="build both FMUs (with --params: whose defaults are that actuator)",
+        description="Build AspiActuator.fmu and AspiController.fmu. With --params the FMUs "
+        "default to the actuator of the parameter file, so that no start value needs to be "
+        "set.")
+    b.add_argument("--params", default=None,
+                   help="parameter file from 'aspifmu identify' (default: the paper's actuator)")
+    b.add_argument("--out", default="build/fmus", help="output folder (default build/fmus)")
+    b.set_defaults(func=run)
+    return b
+
+
+def run(args):
+    """Build, print what was built; 0."""
+    from fmpy import read_model_description
+
+    from ..fmubuild import build_fmus
+    from ..fmubuild.actuator import build_actuator_fmus
+    from ..paramfile import ActuatorParameters
+
+    if args.params is None:
+        fmus = build_fmus(args.out, force=True, update_sources=False)
+    else:
+        fmus = build_actuator_fmus(ActuatorParameters.load(args.params), args.out)
+    for model_id, path in fmus.items():
+        md = read_model_description(str(path))
+        starts = {v.name: v.start for v in md.modelVariables}
+        shown = ", ".join(f"{k} = {float(starts[k]):.6g}" for k in ("tau", "tauModel", "vMin", "vMax")
+                          if k in starts)
+        print(f"{path}: GUID {md.guid}, default step {float(md.defaultExperiment.stepSize):g} s"
+              + (f", {shown}" if shown else ""))
+    return 0
