@@ -1,14 +1,25 @@
-"""Builds every FMU of fmu_src/ into build/fmus/ (python build.py [--platforms native|all] [--force] [--out DIR] [IDS...]).
+"""Builds every FMU of fmu_src/ into build/fmus/
+(python build.py [--platforms native|all] [--force] [--out DIR] [--update-sources] [IDS...]).
 
 The logic lives in aspifmu.fmubuild; this script only makes it runnable from a checkout
-without installing the package first."""
+without installing the package first (it needs fmpy, for the FMI headers, and markdown).
+--update-sources also rewrites the committed fmu_src/<Id>/modelDescription.xml.
+Exit status: 0 built, 1 a compile error (the compiler's output follows), 2 a missing
+dependency or an output folder that cannot be written (one line)."""
 import argparse
+import importlib.util
 import sys
 from pathlib import Path
 
-import importlib.util
-
 HERE = Path(__file__).resolve().parent
+REQUIRED = ("fmpy", "markdown")  # the build's imports beyond the standard library
+
+_missing = [name for name in REQUIRED if importlib.util.find_spec(name) is None]
+if _missing:
+    print(f"build.py: missing Python package{'s' if len(_missing) > 1 else ''} "
+          f"{', '.join(_missing)}; install with: {Path(sys.executable).name} -m pip install "
+          + " ".join(_missing), file=sys.stderr)
+    sys.exit(2)
 
 # Load the package aspifmu/fmubuild/ on its own: building the FMUs must not need the
 # package's compiled extension (aspifmu/__init__ imports it).
@@ -28,12 +39,19 @@ def main(argv=None):
     ap.add_argument("--platforms", default="native",
                     help="native (the host's platform with $CC, default), all (linux64, win64 and darwin64 "
                          "with the Zig toolchain from the ziglang package), or names separated by commas")
+    ap.add_argument("--update-sources", action="store_true",
+                    help="also rewrite the committed fmu_src/<Id>/modelDescription.xml")
     args = ap.parse_args(argv)
     try:
-        fmus = fmubuild.build_fmus(args.out, ids=args.ids or None, force=args.force, platforms=args.platforms)
+        fmus = fmubuild.build_fmus(args.out, ids=args.ids or None, force=args.force,
+                                   platforms=args.platforms, update_sources=args.update_sources)
     except (RuntimeError, ValueError) as exc:
         print(f"build.py: {exc}", file=sys.stderr)
         return 1
+    except OSError as exc:
+        print(f"build.py: cannot write the FMUs to {args.out}: "
+              f"{exc.strerror or exc}", file=sys.stderr)
+        return 2
     for model_id, path in fmus.items():
         print(f"{model_id}: {path}")
     return 0

@@ -5,9 +5,10 @@ Two things need code here:
 * The C core of fmu_src/sources/ is compiled as a static library (build_clib) with the
   project's strict flags, so that -Werror applies to our C files only and not to the
   code Cython generates for aspifmu._core, which links that library.
-* The whole fmu_src/ tree is copied into the package as aspifmu/_fmu_src/, so that an
-  installed (non-editable) package can still build the FMUs from their sources.
-  Editable installs skip the copy: aspifmu.fmubuild finds <repo>/fmu_src directly.
+* The whole fmu_src/ tree is copied into the package as aspifmu/_fmu_src/, and LICENSE and
+  docs/model.md (which the FMUs carry) as aspifmu/_data/, so that an installed
+  (non-editable) package can still build the FMUs. Editable installs skip the copies:
+  aspifmu.fmubuild finds them in the checkout.
 """
 import os
 import runpy
@@ -23,6 +24,7 @@ from setuptools.command.build_py import build_py as _build_py
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 FMU_SRC = "fmu_src"
+FMU_DATA = ["LICENSE", os.path.join("docs", "model.md")]  # shipped as aspifmu/_data/<name>
 CORE_DIR = os.path.join(FMU_SRC, "sources")
 CORE_SOURCES = [os.path.join(CORE_DIR, name + ".c")
                 for name in ("aspi_params", "hysteresis", "inverse", "dynamics")]
@@ -50,7 +52,8 @@ if missing:
 
 
 class build_py(_build_py):
-    """build_py that also ships fmu_src/ as package data aspifmu/_fmu_src/."""
+    """build_py that also ships fmu_src/ as package data aspifmu/_fmu_src/ and FMU_DATA as
+    aspifmu/_data/."""
 
     def run(self):
         super().run()
@@ -61,6 +64,10 @@ class build_py(_build_py):
             shutil.rmtree(target)
         shutil.copytree(FMU_SRC, target,
                         ignore=shutil.ignore_patterns("__pycache__", "*.o", "*.so", "*.fmu"))
+        for name in FMU_DATA:
+            dest = os.path.join(self.build_lib, "aspifmu", "_data", name)
+            os.makedirs(os.path.dirname(dest), exist_ok=True)
+            shutil.copyfile(name, dest)
 
     def get_outputs(self, include_bytecode=1):
         outputs = list(super().get_outputs(include_bytecode))
@@ -69,6 +76,7 @@ class build_py(_build_py):
             for root, _dirs, files in os.walk(FMU_SRC):
                 rel = os.path.relpath(root, FMU_SRC)
                 outputs.extend(os.path.normpath(os.path.join(target, rel, f)) for f in files)
+            outputs += [os.path.join(self.build_lib, "aspifmu", "_data", n) for n in FMU_DATA]
         return outputs
 
 

@@ -115,7 +115,7 @@ def test_committed_model_description_equals_generated(act):
     committed = (REPO / "fmu_src" / ACT / "modelDescription.xml").read_text(encoding="utf-8")
     with zipfile.ZipFile(act) as zf:
         generated = zf.read("modelDescription.xml").decode("utf-8")
-    assert committed == generated, "fmu_src/AspiActuator/modelDescription.xml is stale: run python build.py"
+    assert committed == generated, "fmu_src/AspiActuator/modelDescription.xml is stale: run python build.py --update-sources"
 
 
 # value references are part of the public interface: importing tools bind to them

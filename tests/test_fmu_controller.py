@@ -578,7 +578,7 @@ def test_committed_model_description_is_the_generated_one(fmus):
         generated = zf.read("modelDescription.xml").decode("utf-8")
         doc = zf.read("documentation/index.html").decode("utf-8")
         names = set(zf.namelist())
-    assert committed == generated, "fmu_src/AspiController/modelDescription.xml is stale: run python build.py"
+    assert committed == generated, "fmu_src/AspiController/modelDescription.xml is stale: run python build.py --update-sources"
     assert "Deviations from the paper" in doc and "Worst case" in doc
     assert {"sources/ppc.c", "sources/ppc.h", "sources/model.c", "sources/inverse.c"} <= names
 

@@ -10,15 +10,17 @@ compiled from the shared C core and glue (``fmu_src/sources/*.c``) plus the mode
 table-reader library that the build compiles from the same sources for the host and
 never ships, so value references, names, units and start values cannot drift between the
 XML and the C code; ``<InitialUnknowns>`` dependencies are found by running the model's
-initialisation. The generated XML is also written to ``fmu_src/<Id>/modelDescription.xml``
-(committed, so that reviewers and tools see it; a test checks it equals what the build
-generates).
+initialisation. A copy is committed as ``fmu_src/<Id>/modelDescription.xml`` for
+reviewers and tools; a build writes only into its output folder, ``python build.py
+--update-sources`` refreshes that copy, and a test fails when it is stale.
 
 Each ``<Id>.fmu`` contains ``modelDescription.xml``, ``binaries/<platform>/<Id>.<so|dll|dylib>``,
 ``sources/`` (flat: every core and model source, listed in ``<SourceFiles>``, so that
 ``fmpy compile`` rebuilds it, also on platforms FMI 2.0 names no folder for, such as
 Linux on aarch64) and ``documentation/index.html`` (generated from the table plus the
-model's fragment ``fmu_src/<Id>/documentation.html``).
+model's fragment ``fmu_src/<Id>/documentation.html`` and the sections of
+``docs/model.md`` the fragment names) with ``documentation/LICENSE.txt``. The XML's
+``version``, ``copyright`` and ``license`` come from the package (`metadata`).
 
 ``build_fmus()`` rebuilds an FMU only when one of its inputs (sources, fragment, this
 package, compilers, platforms) changed, or when ``force`` is set.
@@ -26,8 +28,8 @@ package, compilers, platforms) changed, or when ``force`` is set.
 Modules: `sources` (finding the sources), `cflags` (the compiler flags, also read by
 setup.py), `compiler` (``$CC`` and zig), `platforms`, `table` (the table reader),
 `dependencies` (initial dependencies), `units`, `description` (the XML),
-`documentation` (the HTML, with the shared text ``interface.html``), `archive` (zip and
-stamp), `builder`.
+`documentation` (the HTML, with the shared text ``interface.html``), `metadata`
+(version, license, model sections), `archive` (zip and stamp), `builder`.
 """
 from .builder import build_fmu, build_fmus
 from .description import LOG_CATEGORIES, model_description_xml

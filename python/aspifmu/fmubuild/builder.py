@@ -11,7 +11,8 @@ from .archive import build_digest, zip_add
 from .compiler import native_compiler
 from .dependencies import initial_dependencies
 from .description import model_description_xml
-from .documentation import documentation_html
+from .documentation import LICENSE_FILE, documentation_html
+from .metadata import license_text, model_doc_path, repo_file
 from .platforms import Platform, resolve_platforms
 from .sources import c_sources, fmu_src_dir, include_dirs, model_ids, source_files
 from .table import build_table_reader, read_model
@@ -27,9 +28,9 @@ def _toolchains(platforms: list[Platform]) -> list[str]:
 
 
 def build_fmu(model_id: str, out_dir: str | os.PathLike = "build/fmus", force: bool = False,
-              update_sources: bool = True, src: Path | None = None,
+              update_sources: bool = False, src: Path | None = None,
               platforms: str | list[str] = "native") -> Path:
-    """Builds one FMU (see `build_fmus`).
+    """Builds one FMU (see `build_fmus`); writes only into `out_dir` unless `update_sources`.
 
     Returns
     -------
@@ -48,8 +49,11 @@ def build_fmu(model_id: str, out_dir: str | os.PathLike = "build/fmus", force: b
     stamp = out_dir / f".{model_id}.stamp"
     files = source_files(src, model_id)
     fragment_path = model_dir / "documentation.html"
-    digest = build_digest(model_id, files, [fragment_path], _toolchains(targets))
-    if not force and fmu_path.is_file() and stamp.is_file() and stamp.read_text().strip() == digest:
+    package_files = [repo_file("LICENSE"), model_doc_path(),
+                     Path(__file__).resolve().parent.parent / "_version.py"]
+    digest = build_digest(model_id, files, [fragment_path] + package_files, _toolchains(targets))
+    if not (force or update_sources) and fmu_path.is_file() and stamp.is_file() \
+            and stamp.read_text().strip() == digest:
         return fmu_path
 
     with tempfile.TemporaryDirectory(prefix=f"aspifmu-{model_id}-") as tmp:
@@ -78,22 +82,21 @@ def build_fmu(model_id: str, out_dir: str | os.PathLike = "build/fmus", force: b
             for p in files:
                 zip_add(zf, f"sources/{p.name}", p.read_bytes())
             zip_add(zf, "documentation/index.html", doc.encode("utf-8"))
+            zip_add(zf, LICENSE_FILE, license_text().encode("utf-8"))
         shutil.move(str(tmp_fmu), str(fmu_path))
     stamp.write_text(digest + "\n")
     return fmu_path
 
 
 def _write_committed_description(path: Path, xml: str) -> None:
-    """Keeps ``fmu_src/<Id>/modelDescription.xml`` equal to the generated XML."""
-    try:
-        if not path.is_file() or path.read_text(encoding="utf-8") != xml:
-            path.write_text(xml, encoding="utf-8")
-    except OSError:
-        pass  # read-only source tree (installed package): the FMU still gets the XML
+    """Makes ``fmu_src/<Id>/modelDescription.xml`` equal to the generated XML (the
+    developer's ``python build.py --update-sources``)."""
+    if not path.is_file() or path.read_text(encoding="utf-8") != xml:
+        path.write_text(xml, encoding="utf-8")
 
 
 def build_fmus(out_dir: str | os.PathLike = "build/fmus", ids: list[str] | None = None, force: bool = False,
-               update_sources: bool = True, platforms: str | list[str] = "native") -> dict[str, Path]:
+               update_sources: bool = False, platforms: str | list[str] = "native") -> dict[str, Path]:
     """Builds the FMUs ``<out_dir>/<Id>.fmu`` of every model in ``fmu_src`` (or of ``ids``).
 
     Parameters
@@ -105,7 +108,9 @@ def build_fmus(out_dir: str | os.PathLike = "build/fmus", ids: list[str] | None 
     force : bool
         Rebuild even FMUs whose inputs did not change.
     update_sources : bool
-        Also write the generated ``modelDescription.xml`` to ``fmu_src/<Id>/``.
+        Also write the generated ``modelDescription.xml`` to ``fmu_src/<Id>/`` (a developer
+        action: ``python build.py --update-sources``). By default nothing outside
+        `out_dir` is written.
     platforms : str or list of str
         ``"native"`` (the host's platform with ``$CC``, default), ``"all"`` (linux64,
         win64 and darwin64 with the Zig toolchain), or platform names

@@ -2,12 +2,22 @@
 from __future__ import annotations
 
 import html
+import re
 from pathlib import Path
 
 from .description import format_real
+from .metadata import LICENSE_ID, copyright_notice, model_sections_html, package_version
 from .table import ModelInfo
 
-__all__ = ["INTERFACE_TEXT", "documentation_html"]
+__all__ = ["INTERFACE_TEXT", "LICENSE_FILE", "MODEL_SECTIONS", "documentation_html"]
+
+#: the license text's name inside the FMU, next to index.html
+LICENSE_FILE = "documentation/LICENSE.txt"
+
+#: A fragment names the sections of docs/model.md its FMU carries with a comment such as
+#: ``<!-- docs/model.md §1 §2 §7 -->``, replaced by those sections (the FMU travels without
+#: the repository, and generating them from docs/model.md keeps them from drifting).
+MODEL_SECTIONS = re.compile(r"<!--\s*docs/model\.md((?:\s*§\d+)+)\s*-->")
 
 # The FMI interface as the glue implements it, the same for every FMU.
 INTERFACE_TEXT = Path(__file__).with_name("interface.html")
@@ -17,10 +27,20 @@ def _interface_text() -> str:
     return INTERFACE_TEXT.read_text(encoding="utf-8")
 
 
+def _with_model_sections(fragment: str) -> str:
+    def sections(m):
+        numbers = re.findall(r"\d+", m.group(1))
+        return ('<h2 id="model">The model (from docs/model.md of the aspifmu sources)</h2>\n'
+                + model_sections_html(numbers))
+    return MODEL_SECTIONS.sub(sections, fragment)
+
+
 def documentation_html(info: ModelInfo, fragment: str) -> str:
-    """``documentation/index.html``: the model's own ``fragment``, the variable table and
-    the interface text every FMU shares (``interface.html`` next to this module)."""
+    """``documentation/index.html``: the model's own ``fragment`` (with the sections of
+    docs/model.md it names, see `MODEL_SECTIONS`), the variable table, the interface text
+    every FMU shares (``interface.html`` next to this module), version and license."""
     e = html.escape
+    fragment = _with_model_sections(fragment)
     rows = []
     for v in info.variables:
         start = "" if v.causality in ("output", "local") else (
@@ -36,6 +56,8 @@ td,th{{border:1px solid #bbb;padding:2px 6px;font-size:90%}}</style></head><body
 <p>{e(info.description)}</p>
 <p>FMI 2.0 co-simulation, GUID <code>{e(info.guid)}</code>. Default experiment: 0 to
 {format_real(info.default_stop)} s, step {format_real(info.default_step)} s.</p>
+<p>Version {e(package_version())} (the aspifmu package that built it). {e(copyright_notice())};
+license {LICENSE_ID}, text in <a href="LICENSE.txt">LICENSE.txt</a> next to this page.</p>
 {fragment}
 <h2>Variables</h2>
 <p>Generated from the variable table compiled into the binary (the same table the FMU uses for

@@ -1,0 +1,125 @@
+"""One version, one license, everywhere they are shown: LICENSE in the repository, the wheel
+and both FMUs; `aspifmu --version` equal to the package metadata and both FMUs' `version`;
+the FMUs' copyright/license attributes and the model sections of their documentation."""
+import importlib.metadata
+import importlib.util
+import re
+import shutil
+import subprocess
+import sys
+import tomllib
+import zipfile
+from pathlib import Path
+
+import pytest
+from fmpy.validation import validate_fmu
+
+import aspifmu
+from aspifmu.cli import main
+from aspifmu.fmubuild import metadata
+
+ROOT = Path(__file__).resolve().parent.parent
+PYPROJECT = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))
+
+
+def _xml_root_attrs(fmu):
+    with zipfile.ZipFile(fmu) as zf:
+        xml = zf.read("modelDescription.xml").decode("utf-8")
+    head = xml[xml.index("<fmiModelDescription"):xml.index(">", xml.index("<fmiModelDescription"))]
+    return dict(re.findall(r'(\w+)="([^"]*)"', head))
+
+
+def test_license_file_and_metadata_agree():
+    text = (ROOT / "LICENSE").read_text(encoding="utf-8")
+    assert text.startswith("BSD 2-Clause License")
+    assert "Copyright (c) 2026 the aspifmu developers" in text
+    assert PYPROJECT["project"]["license"] == metadata.LICENSE_ID == "BSD-2-Clause"
+    assert "LICENSE" in PYPROJECT["project"]["license-files"]
+    assert metadata.copyright_notice() == "Copyright (c) 2026 the aspifmu developers"
+
+
+def test_version_is_written_once_and_shown_everywhere(fmus, capsys):
+    assert PYPROJECT["project"]["dynamic"].count("version") == 1
+    assert "version" not in PYPROJECT["project"]
+    assert metadata.package_version() == aspifmu.__version__
+    with pytest.raises(SystemExit):
+        main(["--version"])
+    assert capsys.readouterr().out.strip() == f"aspifmu {aspifmu.__version__}"
+    for model_id, path in fmus.items():
+        assert _xml_root_attrs(path)["version"] == aspifmu.__version__, model_id
+        with zipfile.ZipFile(path) as zf:
+            doc = zf.read("documentation/index.html").decode("utf-8")
+        assert f"Version {aspifmu.__version__} " in doc
+    try:  # installed (as CI does with pip install .): pip show reads this metadata
+        installed = importlib.metadata.version("aspifmu")
+    except importlib.metadata.PackageNotFoundError:
+        installed = None
+    if installed is not None:
+        assert installed == aspifmu.__version__
+        shown = subprocess.run([sys.executable, "-m", "pip", "show", "aspifmu"],
+                               capture_output=True, text=True).stdout
+        assert f"Version: {aspifmu.__version__}" in shown.splitlines()
+
+
+def test_both_fmus_carry_license_copyright_and_validate(fmus):
+    license_text = (ROOT / "LICENSE").read_text(encoding="utf-8")
+    for model_id, path in fmus.items():
+        attrs = _xml_root_attrs(path)
+        assert attrs["copyright"] == "Copyright (c) 2026 the aspifmu developers"
+        assert attrs["license"].startswith("BSD-2-Clause")
+        with zipfile.ZipFile(path) as zf:
+            assert zf.read("documentation/LICENSE.txt").decode("utf-8") == license_text
+            doc = zf.read("documentation/index.html").decode("utf-8")
+        assert 'href="LICENSE.txt"' in doc
+        assert validate_fmu(str(path)) == [], model_id
+
+
+@pytest.mark.parametrize("model_id, sections", [("AspiActuator", ["1", "2", "7"]),
+                                                ("AspiController", ["2", "3", "4", "5", "8", "10"])])
+def test_fmu_documentation_carries_its_model_sections_from_docs(fmus, model_id, sections):
+    """The sections are docs/model.md's own text, converted at build time: they cannot drift."""
+    with zipfile.ZipFile(fmus[model_id]) as zf:
+        doc = zf.read("documentation/index.html").decode("utf-8")
+    assert "<!-- docs/model.md" not in doc  # the fragment's marker was replaced
+    assert metadata.model_sections_html(sections) in doc
+    for n in sections:
+        assert f'id="model-{n}"' in doc
+    others = {"1", "2", "3", "4", "5", "6", "7", "8", "9", "10"} - set(sections)
+    assert not any(f'id="model-{n}"' in doc for n in others)
+
+
+def _build_wheel(tmp_path):
+    """A wheel built from a copy of the repository (the checkout stays untouched)."""
+    src = tmp_path / "src"
+    shutil.copytree(ROOT, src, ignore=shutil.ignore_patterns(
+        ".git", "build", "dist", "results", ".venv", "*.so", "*.o", "*.fmu", "__pycache__",
+        "*.egg-info", "_core.c", "_loop.c", ".pytest_cache"))
+    cmd = [sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(tmp_path / "dist")]
+    try:  # offline when this environment can build it, else pip fetches the build requirements
+        import setuptools
+        ok = (int(setuptools.__version__.split(".")[0]) >= 77
+              and importlib.util.find_spec("Cython") is not None)
+    except ImportError:
+        ok = False
+    if ok:
+        cmd.append("--no-build-isolation")
+    proc = subprocess.run(cmd + [str(src)], capture_output=True, text=True, timeout=1200)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    (wheel,) = (tmp_path / "dist").glob("aspifmu-*.whl")
+    return wheel
+
+
+def test_wheel_carries_license_version_and_what_the_fmu_build_needs(tmp_path):
+    wheel = _build_wheel(tmp_path)
+    assert wheel.name.startswith(f"aspifmu-{aspifmu.__version__}-")
+    license_text = (ROOT / "LICENSE").read_bytes()
+    with zipfile.ZipFile(wheel) as zf:
+        names = zf.namelist()
+        dist_info = next(n.split("/")[0] for n in names if n.endswith(".dist-info/METADATA"))
+        meta = zf.read(f"{dist_info}/METADATA").decode("utf-8")
+        assert f"Version: {aspifmu.__version__}" in meta.splitlines()
+        assert "License-Expression: BSD-2-Clause" in meta.splitlines()
+        assert zf.read(f"{dist_info}/licenses/LICENSE") == license_text
+        assert zf.read("aspifmu/_data/LICENSE") == license_text
+        assert zf.read("aspifmu/_data/docs/model.md") == (ROOT / "docs" / "model.md").read_bytes()
+        assert "aspifmu/_fmu_src/AspiActuator/model.c" in names
