@@ -114,6 +114,9 @@ def reference_problems(where, text, sections, root_depth=None):
         is_model_doc = doc.rsplit("/", 1)[-1].lower() == "model.md"
         if not (is_model_doc or m["refs"]):
             continue  # another Markdown file named without a section: not a citation
+        if (doc.rsplit("/", 1)[-1] == "model.md" and not m["refs"]
+                and text[m.start() - 1:m.start()] in "\"'"):
+            continue  # a path in code, e.g. os.path.join("docs", "model.md"), not a citation
         key = _resolve_doc(doc, where if root_depth is None else "README.md")
         cited.append((m.start(), m.end()))
         if key is None or key not in sections:
@@ -195,7 +198,7 @@ def test_the_scan_catches(text, expected):
     "docs/model.md §4", "docs/model.md §§2, 4", "docs/model.md §2-5", "docs/model.md §7.1",
     "docs/model.md sections 6 and 7", "(docs/model.md, §8)", "FMI 2.0 standard, section 4",
     "state table (section 4.2.4)", "from ..operators import x", "README.md",
-    "model.md.logCategories",
+    "model.md.logCategories", 'Path("docs") / "model.md"',
 ])
 def test_the_scan_accepts(text):
     assert reference_problems("python/aspifmu/x.py", text, docs_sections()) == []
