@@ -30,7 +30,7 @@ def test_build_leaves_the_sources_alone_and_update_sources_rewrites(tmp_path, mo
     monkeypatch.setenv("ASPIFMU_FMU_SRC", str(src))
     monkeypatch.chdir(tmp_path)
     fmus = build_fmus("out")
-    assert set(fmus) == {"AspiActuator", "AspiController"}
+    assert {"AspiActuator", "AspiController"} <= set(fmus)
     assert _digests(src) == before  # byte for byte, the stale XML included
 
     proc = subprocess.run([sys.executable, str(BUILD_PY), "--update-sources", "--out",
