@@ -6,7 +6,6 @@ then the actuator over the same step), written against the raw FMI functions so 
 run at h = 1e-3 takes about a second. Crash-prone call sequences run in child processes."""
 
 import ctypes
-import json
 import math
 import subprocess
 import sys
@@ -372,34 +371,7 @@ def test_absurd_finite_inputs_give_finite_outputs(unzipped):
 
 # ------------------------------------------------------------ parameter checks -----
 
-INVALID = [  # (variable, value, the name the log line must start with)
-    ("rhoInf", 0.0, "rhoInf"), ("rhoInf", -0.1, "rhoInf"), ("rho0", 0.05, "rho0"),
-    ("lambda", -1.0, "lambda"), ("Mlow", 0.0, "Mlow"), ("Mlow", 2.0, "Mlow"), ("Mup", 0.0, "Mup"),
-    ("Mup", -1.0, "Mup"), ("vMin", 6.0, "vMin"), ("vMax", -7.0, "vMin"), ("k1", -1.0, "k1"),
-    ("etaZeta", -1.0, "etaZeta"), ("GammaA", -0.5, "GammaA"), ("etaD", -40.0, "etaD"),
-    ("zetaMin", 0.0, "zetaMin"), ("zetaMin", -0.01, "zetaMin"), ("zetaMax", 0.005, "zetaMax"),
-    ("zeta0", 0.5, "zeta0"), ("zeta0", 0.001, "zeta0"), ("DMax", -1.0, "DMax"), ("D0", -1.0, "D0"),
-    ("D0", 30.0, "D0"), ("satWidth", 0.0, "satWidth"), ("mode", 2, "mode"), ("mode", -1, "mode"),
-    ("k1", math.nan, "k1"), ("rho0", math.inf, "rho0"), ("a0", math.nan, "a0"), ("vMax", math.inf, "vMax"),
-    ("Mlow", -math.inf, "Mlow"), ("zetaMax", math.nan, "zetaMax"), ("DMax", math.inf, "DMax"),
-    ("p0", 0.0, "p0"), ("p[3]", -0.1, "p[3]"), ("r[2]", -1.0, "r[2]"), ("r[5]", 1.0, "r[5]"),
-    ("q[2]", -1.0, "q[2]"), ("c[1]", 0.0, "c[1]"), ("nPlay", 17, "nPlay"), ("nShift", -1, "nShift"),
-    ("g1", -1.0, "g1"), ("g2", math.nan, "g2"), ("R1", 0.0, "R1"), ("x", math.nan, "x"),
-    ("xd", math.inf, "xd"),
-]
-
-
-@pytest.mark.parametrize("name,value,reported", INVALID, ids=[f"{n}={v}" for n, v, _ in INVALID])
-def test_invalid_parameter_is_refused_naming_it(unzipped, name, value, reported):
-    ctrl = instance(unzipped, CTRL, {name: value})
-    try:
-        assert ctrl.status("exitInitializationMode") == fmi2Error
-        errors = ctrl.errors()
-        assert errors and f"{reported} = " in errors[-1], errors
-        # the log line starts with the variable (after the function's prefix)
-        assert errors[-1].split(": ", 1)[1].startswith(f"{reported} = "), errors[-1]
-    finally:
-        ctrl.free()
+# Every parameter's refusal by name: tests/fmu/test_parameters.py (exhaustive, both FMUs).
 
 
 def test_valid_edge_parameters_are_accepted(unzipped):
@@ -455,93 +427,7 @@ def test_fmu_state_round_trip_reproduces_the_closed_loop_bit_identically(unzippe
         fresh.free()
 
 
-CHILD_SEQUENCES = """
-import math
-ctrl = FMUS["AspiController"]
-res = {}
-
-def fresh(init=True):
-    s = H.Slave(ctrl, logging_on=True)
-    if init:
-        s.init(x=1.8)
-    return s
-
-s = fresh(init=False)
-res["doStep in Instantiated"] = s.status("doStep", 0.0, 1e-3)
-s = fresh(init=False)
-s.fmu.setupExperiment(startTime=0.0)
-s.fmu.enterInitializationMode()
-res["doStep in InitializationMode"] = s.status("doStep", 0.0, 1e-3)
-s = fresh()
-res["exitInitializationMode twice"] = s.status("exitInitializationMode")
-s = fresh()
-res["set fixed parameter k1 after init"] = s.status("setReal", [s.vr("k1")], [1.0])
-s = fresh()
-res["set integer parameter mode after init"] = s.status("setInteger", [s.vr("mode")], [0])
-s = fresh()
-res["set output v"] = s.status("setReal", [s.vr("v")], [1.0])
-s = fresh()
-res["unknown value reference"] = s.status("getReal", [99999])
-s = fresh()
-res["doStep at a wrong time"] = s.status("doStep", 1.0, 1e-3)
-s = fresh()
-res["doStep with h = 0"] = s.status("doStep", 0.0, 0.0)
-s = fresh()
-res["doStep with h = nan"] = s.status("doStep", 0.0, math.nan)
-s = fresh()
-s.fmu.terminate()
-res["doStep after terminate"] = s.status("doStep", 0.0, 1e-3)
-s = fresh()
-st = s.fmu.getFMUstate()
-s.fmu.freeFMUstate(st)
-res["setFMUstate of a freed state"] = s.status("setFMUstate", st)
-s = fresh()
-import ctypes
-res["setFMUstate of NULL"] = s.status("setFMUstate", ctypes.c_void_p())
-print(json.dumps(res))
-"""
-
-
-def test_illegal_call_sequences_return_error_without_crashing(fmus, run_child):
-    out = json.loads(run_child(CHILD_SEQUENCES, fmus).strip().splitlines()[-1])
-    assert len(out) == 13
-    assert all(status == fmi2Error for status in out.values()), out
-
-
-CHILD_BLOBS = """
-s = H.Slave(FMUS["AspiController"], logging_on=True)
-s.init(x=1.8, xd=0.0, dxd=5.0)
-for k in range(200):
-    s.fmu.doStep(k * 1e-3, 1e-3)
-blob = s.fmu.serializeFMUstate(s.fmu.getFMUstate())
-a = H.Slave(FMUS["AspiActuator"], logging_on=True)
-a.init()
-foreign = a.fmu.serializeFMUstate(a.fmu.getFMUstate())
-res = {"size": len(blob)}
-def load(data):
-    t = H.Slave(FMUS["AspiController"], logging_on=True)
-    t.init()
-    try:
-        st = t.fmu.deSerializeFMUstate(data)
-    except H.FMICallException as exc:
-        return exc.status
-    return t.status("setFMUstate", st)
-positions = sorted(set([0, 7, 8, 12, 16, 24, 32, 40, 80, len(blob) // 2, len(blob) - 9, len(blob) - 1]))
-res["flipped"] = [load(blob[:i] + bytes([blob[i] ^ 0x10]) + blob[i + 1:]) for i in positions]
-res["truncated"] = [load(blob[:n]) for n in (0, 1, 8, 31, len(blob) // 2, len(blob) - 1)]
-res["extended"] = load(blob + bytes(1))
-res["foreign"] = load(foreign)
-res["valid"] = load(blob)
-print(json.dumps(res))
-"""
-
-
-def test_corrupted_serialized_states_are_refused(fmus, run_child):
-    out = json.loads(run_child(CHILD_BLOBS, fmus).strip().splitlines()[-1])
-    assert out["valid"] == 0
-    assert out["flipped"] and all(s == fmi2Error for s in out["flipped"]), out
-    assert all(s == fmi2Error for s in out["truncated"]), out
-    assert out["extended"] == fmi2Error and out["foreign"] == fmi2Error
+# Call sequences, damaged and crafted blobs: tests/fmu/ (the shared glue, for every FMU).
 
 
 # -------------------------------------------------- the law, checked against docs/model.md §8

@@ -160,7 +160,7 @@ static const ModelInterface model = {
                    "followed by first-order dynamics and a quantising, noisy displacement sensor "
                    "(Li, Su, Chen 2014)",
     .data_size = sizeof(ActuatorData),
-    .state_version = 2,
+    .state_version = 3,
     .variables = variables,
     .n_variables = sizeof variables / sizeof variables[0],
     .default_step = ASPI_DEFAULT_STEP,

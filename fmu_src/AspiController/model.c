@@ -244,7 +244,7 @@ static const ModelInterface model = {
                    "(ASPI) hysteresis model with a prescribed performance adaptive controller "
                    "(Li, Su, Chen 2014)",
     .data_size = sizeof(ControllerData),
-    .state_version = 1,
+    .state_version = 2,
     .variables = variables,
     .n_variables = sizeof variables / sizeof variables[0],
     .default_step = ASPI_DEFAULT_STEP,

@@ -111,7 +111,8 @@ typedef struct FmuStateObj FmuStateObj;
  * output checks cost O(1) per variable instead of a scan of the whole table. */
 typedef struct {
     short index[3][MAX_VR];       /* 1 + table position of (type, vr); 0 = no such variable */
-    unsigned short real_inputs[MAX_IO], real_outputs[MAX_IO];
+    unsigned short real_inputs[MAX_IO], real_outputs[MAX_IO];  /* table positions */
+    size_t input_offsets[MAX_IO], output_offsets[MAX_IO];      /* their offsets in the data */
     size_t n_real_inputs, n_real_outputs;
 } Lookup;
 
@@ -138,17 +139,24 @@ void glue_log(const Instance *inst, fmi2Status status, unsigned int cat, const c
 fmi2Status glue_fail(Instance *inst, const char *fn, const char *fmt, ...);
 /* Logs "<fn>: <message>" as a warning (always) and returns fmi2Discard. */
 fmi2Status glue_discard(const Instance *inst, const char *fn, const char *fmt, ...);
-/* The instance when c is a live one, else NULL (nothing can be logged then). */
-Instance *glue_instance(fmi2Component c);
 /* 1 when the current state is in mask; else logs the illegal call and returns 0. */
 int glue_allowed(Instance *inst, const char *fn, unsigned int mask);
 
+#define INSTANCE_MAGIC 0x41535049464d5549ULL /* "ASPIFMUI" */
+
+static inline Instance *glue_instance(fmi2Component c)
+{
+    Instance *inst = (Instance *)c;
+    return inst && inst->magic == INSTANCE_MAGIC ? inst : NULL;
+}
+
 /* Opens an fmi2 function fn taking fmi2Component c: checks the instance and the row
- * MASK_fn of the call-sequence table; the function's name in messages is __func__. */
-#define ENTER(fn)                                    \
-    Instance *inst = glue_instance(c);               \
-    if (!inst) return fmi2Error;                     \
-    if (!glue_allowed(inst, __func__, MASK_##fn)) return fmi2Error
+ * MASK_fn of the call-sequence table (the allowed case inline, it is on every call);
+ * the function's name in messages is __func__. */
+#define ENTER(fn)                                                                       \
+    Instance *inst = glue_instance(c);                                                  \
+    if (!inst) return fmi2Error;                                                        \
+    if (!(inst->g.state & MASK_##fn) && !glue_allowed(inst, __func__, MASK_##fn)) return fmi2Error
 
 /* ---- fmi2_glue_variables.c */
 
@@ -160,10 +168,15 @@ const char *glue_check_table(const ModelInterface *m, char *buf, size_t n);
 void glue_build_index(Instance *inst);
 /* Writes every start value into inst->data, then the model's reset. */
 void glue_write_start_values(Instance *inst);
-double *glue_real_at(void *data, const ModelVariable *v);
+static inline double *glue_real_at(void *data, const ModelVariable *v)
+{
+    return (double *)((char *)data + v->offset);
+}
 /* The first Real output of data that is not finite, or NULL: no call ever hands out a
  * NaN or an infinity as an output. */
 const ModelVariable *glue_nonfinite_output(const Instance *inst, const void *data);
+/* The same for the Real inputs (a step is not taken with a non-finite input). */
+const ModelVariable *glue_nonfinite_input(const Instance *inst, const void *data);
 
 /* The first variable of data with a value no fmi2Set or step leaves in a serialized state:
  * a Real that is not finite, a Boolean that is not 0 or 1 (docs/fmu-state.md, V1 and V2). */

@@ -38,7 +38,6 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
     const ModelInterface *m;
     const ModelVariable *bad;
     double t = currentCommunicationPoint, h = communicationStepSize, end = t + h;
-    size_t i;
     int rc;
     ENTER(fmi2DoStep);
     (void)noSetFMUStatePriorToCurrentPoint;
@@ -57,12 +56,10 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
     if (inst->g.stop_defined && end > inst->g.stop_time + glue_time_tolerance(inst->g.stop_time))
         return glue_fail(inst, __func__, "the step would end at t = %.16g, beyond stopTime = %.16g of "
                          "fmi2SetupExperiment", end, inst->g.stop_time);
-    for (i = 0; i < inst->lookup->n_real_inputs; i++) {
-        const ModelVariable *v = &m->variables[inst->lookup->real_inputs[i]];
-        if (!isfinite(*glue_real_at(inst->data, v)))
-            return glue_fail(inst, __func__, "input %s (vr %u) = %g is not finite; the step was not taken", v->name,
-                             v->vr, *glue_real_at(inst->data, v));
-    }
+    bad = glue_nonfinite_input(inst, inst->data);
+    if (bad)
+        return glue_fail(inst, __func__, "input %s (vr %u) = %g is not finite; the step was not taken", bad->name,
+                         bad->vr, *glue_real_at(inst->data, bad));
     /* The model checks before it changes anything (model.h), and validation at
      * initialisation and deserialization keeps its outputs finite: no rollback copy. */
     inst->msg[0] = '\0';

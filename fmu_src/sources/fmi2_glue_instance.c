@@ -7,8 +7,6 @@
 
 #include "fmi2_glue.h"
 
-#define INSTANCE_MAGIC 0x41535049464d5549ULL /* "ASPIFMUI" */
-
 /* ----------------------------------------------------------------- logging ----- */
 
 static const char *category_name(unsigned int cat)
@@ -108,13 +106,6 @@ static void describe_states(unsigned int mask, char *out, size_t n)
         len += (size_t)snprintf(out + len, len < n ? n - len : 0, "%s%s", len ? ", " : "", state_name(s));
         if (len >= n) return;
     }
-}
-
-Instance *glue_instance(fmi2Component c)
-{
-    Instance *inst = (Instance *)c;
-    if (!inst || inst->magic != INSTANCE_MAGIC) return NULL;
-    return inst;
 }
 
 int glue_allowed(Instance *inst, const char *fn, unsigned int mask)

@@ -28,24 +28,41 @@ void glue_build_index(Instance *inst)
     for (i = 0; i < m->n_variables; i++) {
         const ModelVariable *v = &m->variables[i];
         lk->index[v->type][v->vr] = (short)(i + 1);
-        if (v->type == MV_REAL && v->causality == MV_INPUT)
+        if (v->type == MV_REAL && v->causality == MV_INPUT) {
+            lk->input_offsets[lk->n_real_inputs] = v->offset;
             lk->real_inputs[lk->n_real_inputs++] = (unsigned short)i;
-        if (v->type == MV_REAL && v->causality == MV_OUTPUT)
+        }
+        if (v->type == MV_REAL && v->causality == MV_OUTPUT) {
+            lk->output_offsets[lk->n_real_outputs] = v->offset;
             lk->real_outputs[lk->n_real_outputs++] = (unsigned short)i;
+        }
     }
 }
 
-double *glue_real_at(void *data, const ModelVariable *v) { return (double *)((char *)data + v->offset); }
 static int *int_at(void *data, const ModelVariable *v) { return (int *)((char *)data + v->offset); }
+
+/* The first of the n Real variables at offsets[] of data that is not finite (its index),
+ * or n. Runs on every step: a plain loop over offsets. */
+static size_t first_nonfinite(const void *data, const size_t *offsets, size_t n)
+{
+    size_t i;
+    for (i = 0; i < n; i++)
+        if (!isfinite(*(const double *)((const char *)data + offsets[i]))) break;
+    return i;
+}
 
 const ModelVariable *glue_nonfinite_output(const Instance *inst, const void *data)
 {
-    size_t i;
-    for (i = 0; i < inst->lookup->n_real_outputs; i++) {
-        const ModelVariable *v = &inst->model->variables[inst->lookup->real_outputs[i]];
-        if (!isfinite(*glue_real_at((void *)data, v))) return v;
-    }
-    return NULL;
+    const Lookup *lk = inst->lookup;
+    size_t i = first_nonfinite(data, lk->output_offsets, lk->n_real_outputs);
+    return i < lk->n_real_outputs ? &inst->model->variables[lk->real_outputs[i]] : NULL;
+}
+
+const ModelVariable *glue_nonfinite_input(const Instance *inst, const void *data)
+{
+    const Lookup *lk = inst->lookup;
+    size_t i = first_nonfinite(data, lk->input_offsets, lk->n_real_inputs);
+    return i < lk->n_real_inputs ? &inst->model->variables[lk->real_inputs[i]] : NULL;
 }
 
 const ModelVariable *glue_invalid_value(const Instance *inst, const void *data)

@@ -14,6 +14,9 @@ typedef struct {
     double w[ASPI_MAX_PLAY];   /* play memories, initially 0 */
     double s[ASPI_MAX_SHIFT];  /* shift memories, initially 0 */
     double v;                  /* last committed input (warm start of the inverse) */
+    double u, slope;           /* with cached: Pi and its right derivative at v with this
+                                  memory (the inverse's first point, not evaluated again) */
+    int cached;                /* 1 after aspi_commit_cached, else 0 (u, slope 0) */
 } AspiMemory;
 
 /* Play F_r: w <- max(v - r, min(v + r, w)); returns the new w. */
@@ -57,6 +60,10 @@ double aspi_eval_shift_part(const AspiParams *prm, const AspiMemory *mem, double
 
 /* Moves the memory to v and returns Pi[v] (= aspi_eval at v before the move). */
 double aspi_commit(const AspiParams *prm, AspiMemory *mem, double v);
+
+/* Same, and caches Pi and its right derivative at v with the new memory in it (u, slope,
+ * cached): aspi_inverse_solve then starts from them without evaluating Pi there. */
+double aspi_commit_cached(const AspiParams *prm, AspiMemory *mem, double v);
 
 /* Regressor row of docs/model.md §6 at the committed memory (call after
  * aspi_commit(prm, mem, v)): out = [v, F_r1..F_rn, Psi_c1..Psi_cm, -v^2, 1],

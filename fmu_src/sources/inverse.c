@@ -1,13 +1,14 @@
 /* inverse.c: the analytic PI inverse (docs/model.md §3) and the exact per-step ASPI
  * inverse (docs/model.md §4).
  *
- * Why a bracketed Newton on Pi_k: with the memory of the previous step frozen, Pi_k(v)
- * is continuous and piecewise linear plus quadratic, so a Newton step taken on the
- * segment that holds the root lands on it exactly (linear pieces) or converges
- * quadratically (the g(v) piece). Far from it, Newton is kept inside a sign-change
- * bracket and replaced by bisection when it leaves the bracket or stalls, so the
- * iteration count is bounded by ASPI_INVERSE_MAX_ITER whatever the input. Typical
- * steps need 2-4 evaluations of Pi_k. A fixed-point iteration v <- P^-1[u_d - H(v)]
+ * Why a bracketed segment step on Pi_k: with the memory of the previous step frozen,
+ * Pi_k(v) is continuous and piecewise linear plus the quadratic -g1 v^2, so a step that
+ * solves the quadratic of the segment it starts on (segment_step) lands on the root when
+ * that segment holds it, and one evaluation confirms it. Far from it, the step is kept
+ * inside a sign-change bracket and replaced by bisection when it leaves the bracket or
+ * stalls, so the iteration count is bounded by ASPI_INVERSE_MAX_ITER whatever the input.
+ * The first point is the last committed v, whose value and slope the commit cached
+ * (aspi_commit_cached): typical steps evaluate Pi_k once or twice. A fixed-point iteration v <- P^-1[u_d - H(v)]
  * would diverge after reversals (docs/model.md §4); this solver does not iterate
  * on H at all.
  *
@@ -37,6 +38,24 @@ void aspi_pi_inverse(const AspiParams *prm, double *p0_inv, double *p_inv, doubl
     }
 }
 
+/* The step d that solves the segment through x exactly: on a piece where no operator switches
+ * and H is not saturated, Pi_k(x + d) - u_d = f + s d - g1 d^2 (plays and shifts are linear
+ * there, g is the only curvature), so d is that quadratic's root nearest 0, in the form that
+ * does not cancel; g1 = 0 or no real root: the Newton step -f/s. NaN when s is 0 or not
+ * finite (the caller bisects then). One evaluation then confirms the root, where Newton
+ * needs two or three more on the g(v) piece. */
+static double segment_step(double f, double s, double g1)
+{
+    double disc;
+    if (!(s != 0.0 && isfinite(s))) return NAN;
+    disc = s * s + 4.0 * g1 * f;
+    if (g1 > 0.0 && disc >= 0.0 && isfinite(disc)) {
+        double q = s > 0.0 ? s + sqrt(disc) : s - sqrt(disc);
+        return -2.0 * f / q;
+    }
+    return -f / s;
+}
+
 static double clampd(double v, double lo, double hi)
 {
     return v < lo ? lo : (v > hi ? hi : v);
@@ -64,7 +83,12 @@ AspiInverseResult aspi_inverse_solve(const AspiParams *prm, const AspiMemory *me
     }
 
     x = clampd(isfinite(mem->v) ? mem->v : 0.0, v_min, v_max); /* warm start */
-    fx = aspi_eval_slope(prm, mem, x, &dfx) - ud;
+    if (mem->cached && x == mem->v) { /* Pi and its slope there, cached by the last commit */
+        fx = mem->u - ud;
+        dfx = mem->slope;
+    } else {
+        fx = aspi_eval_slope(prm, mem, x, &dfx) - ud;
+    }
     n = 1;
     for (;;) {
         double xn;
@@ -74,7 +98,7 @@ AspiInverseResult aspi_inverse_solve(const AspiParams *prm, const AspiMemory *me
         else { pos = x; fpos = fx; have_pos = 1; }
         if (n >= ASPI_INVERSE_MAX_ITER) { res.status = ASPI_INV_NOT_CONVERGED; break; }
 
-        xn = (dfx != 0.0 && isfinite(dfx)) ? x - fx / dfx : NAN;
+        xn = x + segment_step(fx, dfx, prm->g1);
         if (have_neg && have_pos) {
             double lo = neg < pos ? neg : pos, hi = neg < pos ? pos : neg;
             if (hi - lo <= 2.0 * DBL_EPSILON * fmax(fabs(lo), fabs(hi))) {
@@ -132,6 +156,6 @@ AspiInverseResult aspi_inverse_step(const AspiParams *prm, AspiMemory *mem, doub
                                     double v_min, double v_max)
 {
     AspiInverseResult res = aspi_inverse_solve(prm, mem, ud, v_min, v_max);
-    aspi_commit(prm, mem, res.v);
+    aspi_commit_cached(prm, mem, res.v);
     return res;
 }

@@ -65,6 +65,8 @@ def extracted(fmu) -> ExtractedFMU:
 class Host:
     """One instance of an FMU (path to the .fmu)."""
 
+    live: set = set()  # not yet freed (tests/fmu/conftest.py frees what a test left)
+
     def __init__(self, fmu, name="inst", debug_logging=False):
         self.model = extracted(fmu)
         self.md = self.model.md
@@ -76,6 +78,7 @@ class Host:
         self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.model.unzip_dir,
                              modelIdentifier=self.model.identifier, instanceName=name)
         self.fmu.component = self.c
+        Host.live.add(self)
 
     # ---- the log
     @property
@@ -164,8 +167,10 @@ class Host:
         return status
 
     def free(self):
-        self.instance.free()
-        self.fmu.freeLibrary()
+        if self in Host.live:
+            Host.live.discard(self)
+            self.instance.free()
+            self.fmu.freeLibrary()
 
 
 def run_in_child(function: str, *args, timeout: float = 300.0) -> object:

@@ -17,7 +17,7 @@ class AspiParams(ctypes.Structure):
 
 
 class AspiMemory(ctypes.Structure):
-    _fields_ = [("w", D16), ("s", D8), ("v", c_double)]
+    _fields_ = [("w", D16), ("s", D8), ("v", c_double), ("u", c_double), ("slope", c_double), ("cached", c_int)]
 
 
 class SensorRng(ctypes.Structure):

@@ -122,3 +122,250 @@ def resealed_edits_stay_finite(fmu, n, seed):
     other.free()
     h.free()
     return {"tried": n, "accepted": accepted, "non_finite": non_finite[:20]}
+
+
+# ------------------------------------------------------------ call sequences ---
+# Each takes a fresh, only instantiated Host and raises AssertionError when the FMU does
+# not refuse what it must. run_call_sequences runs them all in one child process.
+
+VR = ctypes.c_uint * 1
+R = ctypes.c_double * 1
+I = ctypes.c_int * 1
+
+
+def _err(h, fname, *args, msg=None):
+    st = h.status(fname, *args)
+    assert st == fmi2Error, (fname, st)
+    if msg is not None:
+        assert msg in h.last_error(), (msg, h.messages)
+
+
+def _ok(h, fname, *args):
+    st = h.status(fname, *args)
+    assert st == fmi2OK, (fname, st, h.messages)
+
+
+def _init(h):
+    h.fmu.setupExperiment(startTime=0.0)
+    h.fmu.enterInitializationMode()
+    h.fmu.exitInitializationMode()
+
+
+def _first(h, causality, vtype="Real", variability=None):
+    for v in h.md.modelVariables:
+        if v.causality == causality and v.type == vtype and (variability is None or v.variability == variability):
+            return v
+    return None
+
+
+def seq_do_step_before_initialization(h):
+    _err(h, "fmi2DoStep", 0.0, 0.1, 1, msg="fmi2DoStep: illegal call sequence (called in state Instantiated")
+
+
+def seq_do_step_in_initialization_mode(h):
+    h.fmu.enterInitializationMode()
+    _err(h, "fmi2DoStep", 0.0, 0.1, 1, msg="allowed in: StepComplete")
+
+
+def seq_exit_without_enter(h):
+    _err(h, "fmi2ExitInitializationMode", msg="fmi2ExitInitializationMode: illegal call sequence")
+
+
+def seq_enter_twice(h):
+    h.fmu.enterInitializationMode()
+    _err(h, "fmi2EnterInitializationMode", msg="illegal call sequence")
+
+
+def seq_setup_experiment_after_initialization(h):
+    _init(h)
+    _err(h, "fmi2SetupExperiment", 0, 0.0, 0.0, 0, 0.0, msg="illegal call sequence")
+
+
+def seq_get_in_instantiated(h):
+    out = _first(h, "output")
+    _err(h, "fmi2GetReal", VR(out.valueReference), 1, R(), msg="fmi2GetReal: illegal call sequence")
+
+
+def seq_set_fixed_parameter_after_initialization(h):
+    p = _first(h, "parameter", variability="fixed")
+    _init(h)
+    _err(h, "fmi2SetReal", VR(p.valueReference), 1, R(0.2),
+         msg=f"fmi2SetReal: variable {p.name} (vr {p.valueReference}) is a fixed parameter and cannot be set "
+             "after initialization")
+
+
+def seq_set_integer_parameter_after_initialization(h):
+    p = _first(h, "parameter", "Integer")
+    _init(h)
+    if p is not None:
+        _err(h, "fmi2SetInteger", VR(p.valueReference), 1, I(4), msg=f"{p.name} (vr {p.valueReference}) is a fixed")
+
+
+def seq_set_an_output(h):
+    out = _first(h, "output")
+    _err(h, "fmi2SetReal", VR(out.valueReference), 1, R(1.0),
+         msg=f"variable {out.name} (vr {out.valueReference}) is an output")
+
+
+def seq_unknown_value_references(h):
+    _err(h, "fmi2SetReal", VR(9999), 1, R(1.0), msg="unknown value reference 9999")
+    h.fmu.reset()
+    _init(h)
+    _err(h, "fmi2GetReal", VR(1023), 1, R(), msg="unknown value reference 1023")
+    h.fmu.reset()
+    _init(h)
+    _err(h, "fmi2GetBoolean", VR(1000), 1, I(), msg="no Boolean variable has it")
+
+
+def seq_strings(h):
+    _init(h)
+    _ok(h, "fmi2GetString", None, 0, None)
+    _err(h, "fmi2GetString", VR(0), 1, (ctypes.c_char_p * 1)(), msg="no String variables")
+    h.fmu.reset()
+    _err(h, "fmi2SetString", VR(0), 1, (ctypes.c_char_p * 1)(b"x"), msg="no String variables")
+
+
+def seq_a_refused_set_changes_nothing(h):
+    p, out = _first(h, "parameter", variability="fixed"), _first(h, "output")
+    _err(h, "fmi2SetReal", (ctypes.c_uint * 2)(p.valueReference, out.valueReference), 2,
+         (ctypes.c_double * 2)(float(p.start) * 3 + 1, 1.0))
+    h.fmu.reset()
+    _init(h)
+    assert h.get(p.name) == float(p.start)
+
+
+def seq_wrong_times_and_steps(h):
+    for t, dt, msg in [(0.5, 0.1, "differs from the FMU's time"), (0.0, -0.1, "communicationStepSize = -0.1"),
+                       (0.0, 0.0, "communicationStepSize = 0"), (0.0, math.nan, "communicationStepSize = nan"),
+                       (math.inf, 0.1, "differs"), (0.0, math.inf, "communicationStepSize = inf")]:
+        h.fmu.reset()
+        _init(h)
+        _err(h, "fmi2DoStep", t, dt, 1, msg=msg)
+
+
+def seq_terminate(h):
+    _err(h, "fmi2Terminate", msg="illegal call sequence")
+    h.fmu.reset()
+    _init(h)
+    _ok(h, "fmi2Terminate")
+    _err(h, "fmi2Terminate", msg="fmi2Terminate: illegal call")
+    h.fmu.reset()
+    _init(h)
+    h.fmu.terminate()
+    _err(h, "fmi2DoStep", 0.0, 0.1, 1, msg="illegal call sequence")
+
+
+def seq_cancel_step_and_derivatives(h):
+    _init(h)
+    _err(h, "fmi2CancelStep", msg="fmi2CancelStep: illegal call sequence (called in state StepComplete; "
+                                  "allowed in: none of this FMU's states)")
+    h.fmu.reset()
+    _init(h)
+    _err(h, "fmi2SetRealInputDerivatives", VR(0), 1, I(1), R(1.0), msg="canInterpolateInputs = false")
+    h.fmu.reset()
+    _init(h)
+    _err(h, "fmi2GetRealOutputDerivatives", VR(0), 1, I(1), R(), msg="maxOutputDerivativeOrder = 0")
+    h.fmu.reset()
+    _init(h)
+    _err(h, "fmi2GetDirectionalDerivative", VR(0), 1, VR(0), 1, R(1.0), R(), msg="providesDirectionalDerivative")
+    h.fmu.reset()
+    _err(h, "fmi2GetDirectionalDerivative", VR(0), 1, VR(0), 1, R(1.0), R(), msg="illegal call sequence")
+
+
+def seq_unknown_log_category(h):
+    _err(h, "fmi2SetDebugLogging", 1, 1, (ctypes.c_char_p * 1)(b"logNonsense"), msg='"logNonsense"')
+
+
+def seq_error_state_then_reset_recovers(h):
+    _err(h, "fmi2DoStep", 0.0, 0.1, 1)
+    _err(h, "fmi2EnterInitializationMode", msg="called in state Error")
+    _ok(h, "fmi2Reset")
+    _init(h)
+    h.fmu.doStep(0.0, 0.1)
+
+
+def seq_freed_stale_and_foreign_states(h):
+    from fmpy.fmi2 import fmi2FMUstate
+    _init(h)
+    st = h.fmu.getFMUstate()
+    stale = fmi2FMUstate(st.value)
+    _ok(h, "fmi2FreeFMUstate", ctypes.byref(st))
+    assert st.value is None
+    _ok(h, "fmi2FreeFMUstate", ctypes.byref(st))  # NULL: nothing to free
+    _err(h, "fmi2FreeFMUstate", ctypes.byref(stale), msg="already freed")
+    _err(h, "fmi2SetFMUstate", stale, msg="not an FMU state of this instance")
+    _err(h, "fmi2SetFMUstate", None, msg="FMUstate is NULL")
+    _err(h, "fmi2SerializedFMUstateSize", stale, ctypes.byref(ctypes.c_size_t()))
+    _err(h, "fmi2SerializeFMUstate", stale, ctypes.create_string_buffer(4096), 4096)
+    h.fmu.reset()
+    _init(h)
+    other = Host(h.model.path, name="other")
+    foreign = other.fmu.getFMUstate()
+    _err(h, "fmi2SetFMUstate", foreign, msg="not an FMU state of this instance")
+    other.free()
+
+
+def seq_serialize_into_a_short_buffer(h):
+    _init(h)
+    st = h.fmu.getFMUstate()
+    n = ctypes.c_size_t()
+    h.fmu.fmi2SerializedFMUstateSize(h.c, st, ctypes.byref(n))
+    _err(h, "fmi2SerializeFMUstate", st, ctypes.create_string_buffer(n.value - 1), n.value - 1, msg="too small")
+
+
+def seq_null_arrays_and_pointers(h):
+    from fmpy.fmi2 import fmi2FMUstate
+    _init(h)
+    _err(h, "fmi2GetReal", None, 1, None, msg="NULL")
+    for fname, args in [("fmi2SetReal", (VR(0), 1, None)), ("fmi2GetFMUstate", (None,)), ("fmi2FreeFMUstate", (None,)),
+                        ("fmi2GetStatus", (0, None)), ("fmi2GetRealStatus", (2, None))]:
+        h.fmu.reset()
+        _init(h)
+        _err(h, fname, *args)
+    h.fmu.reset()
+    _init(h)
+    st = h.fmu.getFMUstate()
+    _err(h, "fmi2SerializedFMUstateSize", st, None)
+    _err(h, "fmi2SerializeFMUstate", st, None, 1000)
+    _err(h, "fmi2DeSerializeFMUstate", None, 100, ctypes.byref(fmi2FMUstate()))
+    _err(h, "fmi2DeSerializeFMUstate", ctypes.create_string_buffer(100), 100, None)
+    h.fmu.reset()
+    _err(h, "fmi2SetDebugLogging", 1, 2, None)
+    _ok(h, "fmi2GetReal", None, 0, None)  # nvr = 0 needs no arrays (in Error: fmi2Get* still work)
+    _ok(h, "fmi2Reset")
+
+
+def seq_null_and_dead_instances(h):
+    from fmpy.fmi2 import fmi2FMUstate
+    f = h.fmu
+    for fname, args in [("fmi2DoStep", (0.0, 0.1, 1)), ("fmi2GetReal", (VR(0), 1, R())),
+                        ("fmi2SetReal", (VR(0), 1, R(1.0))), ("fmi2Terminate", ()), ("fmi2Reset", ()),
+                        ("fmi2EnterInitializationMode", ()), ("fmi2ExitInitializationMode", ()),
+                        ("fmi2SetupExperiment", (0, 0.0, 0.0, 0, 0.0)),
+                        ("fmi2GetFMUstate", (ctypes.byref(fmi2FMUstate()),)), ("fmi2CancelStep", ())]:
+        fn = getattr(f, fname)
+        for bogus in (None,):  # (a bogus non-NULL pointer cannot be checked without reading it)
+            try:
+                status = fn(bogus, *args)
+            except Exception as exc:  # fmpy raises on an error status
+                status = getattr(exc, "status", fmi2Error)
+            assert status == fmi2Error, (fname, status)
+    f.fmi2FreeInstance(None)  # nothing happens
+
+
+SEQUENCES = {name[4:]: fn for name, fn in dict(globals()).items() if name.startswith("seq_")}
+
+
+def run_call_sequences(fmu):
+    """Every seq_* scenario on a fresh instance of fmu: name -> None (passed) or the failure."""
+    out = {}
+    for name, fn in SEQUENCES.items():
+        h = Host(fmu, name=name)
+        try:
+            fn(h)
+            out[name] = None
+        except AssertionError as exc:
+            out[name] = f"AssertionError: {exc}"
+        finally:
+            h.free()
+    return out
