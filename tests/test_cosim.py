@@ -307,7 +307,8 @@ def test_fmu_warnings_reach_the_user(fmus):
         st = {}
         with pytest.warns(RuntimeWarning, match="instance 'controller'.*funnel"):
             r = simulate(s, 0.1, 1e-3, stats=st)
-    assert not r["controller.inFunnel"][-1]
+    # row 1 is the first step: the funnel exit, after which the funnel is re-initialised
+    assert not r["controller.inFunnel"][1] and r["controller.funnelResets"][-1] == 1
     assert sum("[Warning]" in m for m in st["log"]["controller"]) == 1
 
 

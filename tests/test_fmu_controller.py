@@ -278,6 +278,7 @@ def paper_closed_loop(unzipped, h, act=None, ctrl=None, T=45.0):
         r = loop.run(int(round(T / h)))
         r["warning_steps"] = loop.warning_steps
         r["messages"] = list(loop.ctrl.messages)
+        r["funnelResets"] = loop.ctrl.get("funnelResets")
     finally:
         loop.free()
     return r
@@ -337,17 +338,20 @@ def test_mode1_without_projection_bounds_dhat_keeps_growing(unzipped):
 @pytest.mark.parametrize("start", [{"act": {"x0": 50.0}}, {"act": {"x0": -50.0}},
                                    {"act": {"x0": 1.8}, "ctrl": {"rho0": 0.07}}])
 def test_started_outside_the_funnel(unzipped, start):
-    """Started outside: finite outputs, inFunnel false from the first step on, one warning,
-    currents within the limits; the loop still brings the error back."""
+    """Started outside: finite outputs; the first step re-initialises the performance
+    function from the error (funnelResets = 1, logged as a warning while fmi2DoStep returns
+    fmi2OK), inFunnel is true again afterwards, currents within the limits; the loop brings
+    the error back."""
     r = paper_closed_loop(unzipped, 1e-3, act=dict({"tau": 0.1}, **start["act"]), ctrl=start.get("ctrl"),
                           T=20.0)
     for name in CTRL_OUTPUTS:
         assert np.all(np.isfinite(r[name])), name
-    assert r["inFunnel"] is False
+    assert r["funnelResets"] == 1 and r["inFunnel"] is True
     assert np.max(np.abs(r["v"])) <= V_LIMIT
-    assert r["warning_steps"] == 1
+    assert r["warning_steps"] == 0
     warnings = [m for m in r["messages"] if m[0] == 1]
-    assert len(warnings) == 1 and "inFunnel" in warnings[0][2] and "t = 0" in warnings[0][2]
+    exits = [w for w in warnings if "inFunnel" in w[2]]
+    assert len(exits) == 1 and "t = 0" in exits[0][2] and exits[0][1] == "logStatusWarning"
     assert np.max(np.abs(r["e"][r["t"] >= 15])) < 0.45
 
 
@@ -364,7 +368,7 @@ def test_absurd_finite_inputs_give_finite_outputs(unzipped):
             values = [ctrl.get(n) for n in CTRL_OUTPUTS]
             assert all(math.isfinite(v) for v in values), (x, xd, dxd, values)
             assert -6.0 <= ctrl.get("v") <= 6.0
-        assert ctrl.get("inFunnel") is False
+        assert ctrl.get("funnelResets") >= 1
     finally:
         ctrl.free()
 

@@ -1,6 +1,7 @@
 /* model.c of the AspiController FMU: the exact inverse compensator v = Pi^-1[u_d] of the
- * estimated ASPI model (docs/model.md §4) and the prescribed performance adaptive law
- * (docs/model.md §8, ppc.h), behind the glue's model interface (model.h).
+ * estimated ASPI model (docs/model.md §4) and the prescribed performance adaptive
+ * law (section 8, ppc.h) with its gains scaled to tauModel (docs/timescale.md), behind the
+ * glue's model interface (model.h).
  *
  * Timing (sampled data): doStep(t, h) reads the inputs x, xd, dxd as samples at t,
  * computes u_d and v = Pi^-1[u_d] for the step [t, t + h), exposes them as outputs after
@@ -15,6 +16,7 @@
 #include <math.h>
 #include <stddef.h>
 #include <stdio.h>
+#include <string.h>
 
 #include "aspi_defaults.h"
 #include "aspi_params.h"
@@ -27,21 +29,29 @@
 typedef struct {
     /* parameters */
     AspiParams est;     /* the estimated model Pi^ used by the inverse */
-    PpcParams ppc;
+    PpcParams ppc;      /* as set: the gains at the paper's time scale (ASPI_PPC_TAU_REF) */
     int mode;           /* 0: compensator only, 1: prescribed performance adaptive control */
     /* inputs */
     double x, xd, dxd;
     /* outputs */
     double v, ud, e, rho, funnelLow, funnelUp, z1, zetaHat, aHat, DHat, inverseResidual;
+    double zetaCap;     /* upper bound of zetaHat at this step */
+    double stepLimit, stepLimitDelayed;
     int inFunnel;
+    int saturated;
+    int funnelResets;
     int inverseEvaluations;
     /* internal state */
+    PpcParams eff;      /* the law's parameters: ppc scaled to ppc.tauModel (outputs *Eff) */
     AspiMemory mem;     /* memory of Pi^ at the last committed v */
     PpcState st;
     double t0;          /* start time: rho is a function of t - t0 */
 } ControllerData;
 
 #define MODEL_DATA ControllerData
+/* fixed for the run: computed at initialisation from the parameters */
+#define EFFECTIVE(name, field, vr, unit, desc) \
+    MODEL_ROW(name, MV_REAL, vr, MV_OUTPUT, MV_DISCRETE, 0.0, unit, desc, field)
 static const ModelVariable variables[] = {
     REAL_INPUT("x", x, 0, 0.0, "um", "measured displacement"),
     REAL_INPUT("xd", xd, 1, 0.0, "um", "reference displacement x_d"),
@@ -59,8 +69,29 @@ static const ModelVariable variables[] = {
     REAL_OUTPUT("DHat", DHat, 19, "um/s", "adaptive disturbance bound DHat used at this sample"),
     REAL_OUTPUT("inverseResidual", inverseResidual, 20, "um",
         "Pi^_k(v) - u_d left by the inverse (0 when u_d is reachable in [vMin, vMax])"),
+    REAL_OUTPUT("zetaCap", zetaCap, 21, "s",
+        "upper bound of zetaHat at this step: zetaMaxEff or less (sampled-loop bound)"),
+    EFFECTIVE("k1Eff", eff.k1, 22, "1/s", "k1 in effect: k1 S, S = 0.1 s / tauModel"),
+    EFFECTIVE("etaZetaEff", eff.etaZeta, 23, "s", "etaZeta in effect: etaZeta / S^2"),
+    EFFECTIVE("GammaAEff", eff.GammaA, 24, "1/s2", "GammaA in effect: GammaA S^2"),
+    EFFECTIVE("etaDEff", eff.etaD, 25, "um2/s2", "etaD in effect: etaD S^2"),
+    EFFECTIVE("DMaxEff", eff.DMax, 26, "um/s", "DMax in effect: DMax S"),
+    EFFECTIVE("zeta0Eff", eff.zeta0, 27, "s", "zeta0 in effect: zeta0 / S"),
+    EFFECTIVE("zetaMinEff", eff.zetaMin, 28, "s", "zetaMin in effect: zetaMin / S"),
+    EFFECTIVE("zetaMaxEff", eff.zetaMax, 29, "s", "zetaMax in effect: zetaMax / S"),
+    EFFECTIVE("a0Eff", eff.a0, 30, "1/s", "a0 in effect: a0 S"),
+    EFFECTIVE("D0Eff", eff.D0, 31, "um/s", "D0 in effect: D0 S"),
+    EFFECTIVE("stepLimit", stepLimit, 32, "s",
+              "largest step of the documented range without a sample of delay (Gauss-Seidel)"),
+    EFFECTIVE("stepLimitDelayed", stepLimitDelayed, 33, "s",
+              "largest step of the documented range with one sample of delay (Jacobi)"),
     BOOLEAN_OUTPUT("inFunnel", inFunnel, 0, 1.0,
-                   "false from the first sample at which the error reached or left the funnel"),
+                   "false at a sample at which the error had reached or left the funnel (mode 1: "
+                   "the funnel was then re-initialised)"),
+    BOOLEAN_OUTPUT("saturated", saturated, 1, 0.0,
+                   "true while the command is held at vMin or vMax (a saturation episode)"),
+    INTEGER_OUTPUT("funnelResets", funnelResets, 11,
+                   "re-initialisations of the performance function after a funnel exit"),
     INTEGER_OUTPUT("inverseEvaluations", inverseEvaluations, 10,
                    "evaluations of Pi^_k the inverse used at this sample (at most 64)"),
 
@@ -70,24 +101,28 @@ static const ModelVariable variables[] = {
     /* the estimated model Pi^, default: the identified actuator (docs/model.md §2) */
     ASPI_MODEL_VARIABLES(est, "estimated model: "),
 
-    /* the controller (docs/model.md §8; the paper's experiment values) */
+    /* the controller (docs/model.md §8; the paper's experiment values). The gains,
+     * adaptation rates, bounds and initial estimates are given at the paper's time scale
+     * tauModel = 0.1 s and scaled to tauModel (docs/timescale.md; in effect: *Eff). */
+    REAL_PARAMETER("tauModel", ppc.tauModel, 618, 0.1, "s",
+                   "time constant of the actuator the gains are scaled to (the paper's: 0.1)"),
     REAL_PARAMETER("vMin", ppc.vMin, 600, ASPI_DEFAULT_V_MIN, "A", "lower current limit of the inverse"),
     REAL_PARAMETER("vMax", ppc.vMax, 601, ASPI_DEFAULT_V_MAX, "A", "upper current limit of the inverse"),
-    REAL_PARAMETER("k1", ppc.k1, 602, 45.0, "1/s", "feedback gain k1"),
-    REAL_PARAMETER("etaZeta", ppc.etaZeta, 603, 1.0, "", "adaptation gain eta_zeta of zetaHat"),
-    REAL_PARAMETER("GammaA", ppc.GammaA, 604, 1.0, "1/s2", "adaptation gain Gamma_a of aHat"),
-    REAL_PARAMETER("etaD", ppc.etaD, 605, 40.0, "um2/s2", "adaptation gain eta_D of DHat"),
+    REAL_PARAMETER("k1", ppc.k1, 602, 45.0, "1/s", "feedback gain k1 at tauModel = 0.1 s (in effect: k1Eff)"),
+    REAL_PARAMETER("etaZeta", ppc.etaZeta, 603, 1.0, "s", "adaptation gain eta_zeta of zetaHat at tauModel = 0.1 s (in effect: etaZetaEff)"),
+    REAL_PARAMETER("GammaA", ppc.GammaA, 604, 1.0, "1/s2", "adaptation gain Gamma_a of aHat at tauModel = 0.1 s (in effect: GammaAEff)"),
+    REAL_PARAMETER("etaD", ppc.etaD, 605, 40.0, "um2/s2", "adaptation gain eta_D of DHat at tauModel = 0.1 s (in effect: etaDEff)"),
     REAL_PARAMETER("rho0", ppc.rho0, 606, 1.0, "um", "performance function at t0: rho(t0)"),
     REAL_PARAMETER("rhoInf", ppc.rhoInf, 607, 0.07, "um", "steady-state performance function rho(inf) > 0"),
     REAL_PARAMETER("lambda", ppc.lambda, 608, 1.0, "1/s", "decay rate l of the performance function"),
     REAL_PARAMETER("Mlow", ppc.Mlow, 609, -10.0, "", "lower funnel factor (< 0): Mlow rho < e"),
     REAL_PARAMETER("Mup", ppc.Mup, 610, 10.0, "", "upper funnel factor (> 0): e < Mup rho"),
-    REAL_PARAMETER("zeta0", ppc.zeta0, 611, 0.1, "s", "initial zetaHat (the paper's choice: tau)"),
-    REAL_PARAMETER("a0", ppc.a0, 612, 0.0, "1/s", "initial aHat"),
-    REAL_PARAMETER("D0", ppc.D0, 613, 0.0, "um/s", "initial DHat"),
-    REAL_PARAMETER("zetaMin", ppc.zetaMin, 614, 0.01, "s", "projection: lower bound of zetaHat (> 0)"),
-    REAL_PARAMETER("zetaMax", ppc.zetaMax, 615, 0.3, "s", "projection: upper bound of zetaHat"),
-    REAL_PARAMETER("DMax", ppc.DMax, 616, 20.0, "um/s", "projection: upper bound of DHat"),
+    REAL_PARAMETER("zeta0", ppc.zeta0, 611, 0.1, "s", "initial zetaHat at tauModel = 0.1 s (the paper's choice: tau; in effect: zeta0Eff)"),
+    REAL_PARAMETER("a0", ppc.a0, 612, 0.0, "1/s", "initial aHat at tauModel = 0.1 s (in effect: a0Eff)"),
+    REAL_PARAMETER("D0", ppc.D0, 613, 0.0, "um/s", "initial DHat at tauModel = 0.1 s (in effect: D0Eff)"),
+    REAL_PARAMETER("zetaMin", ppc.zetaMin, 614, 0.01, "s", "projection: lower bound of zetaHat (> 0) at tauModel = 0.1 s (in effect: zetaMinEff)"),
+    REAL_PARAMETER("zetaMax", ppc.zetaMax, 615, 0.3, "s", "projection: upper bound of zetaHat at tauModel = 0.1 s (in effect: zetaMaxEff)"),
+    REAL_PARAMETER("DMax", ppc.DMax, 616, 20.0, "um/s", "projection: upper bound of DHat at tauModel = 0.1 s (in effect: DMaxEff)"),
     REAL_PARAMETER("satWidth", ppc.satWidth, 617, 1.0, "",
         "boundary layer of the robust term: sat(z1 / satWidth) (the paper: 1)"),
 };
@@ -114,20 +149,45 @@ static int check_inputs(const ControllerData *d, char *msg, size_t msg_size)
     return MODEL_OK;
 }
 
-/* The law at sample t: fills the outputs; commits the inverse's memory and adapts the
- * estimates over h only when advance is set. Returns 1 on the first funnel exit in
- * mode 1 (to be reported), else 0. */
-static int sample(ControllerData *d, double t, double h, int advance)
+/* Appends one warning to msg ("; " between warnings). */
+static void note(char *msg, size_t msg_size, const char *fmt, double a, double b, double c,
+                 double e)
+{
+    size_t used = strlen(msg);
+    if (used + 3 >= msg_size)
+        return;
+    if (used) {
+        strcpy(msg + used, "; ");
+        used += 2;
+    }
+    snprintf(msg + used, msg_size - used, fmt, a, b, c, e);
+}
+
+/* The law at sample t for the step h: fills the outputs; commits the inverse's memory,
+ * re-initialises the funnel after an exit (mode 1) and adapts the estimates only when
+ * advance is set, then appends what is to be reported to msg. */
+static void sample(ControllerData *d, double t, double h, int advance, char *msg,
+                   size_t msg_size)
 {
     PpcSample smp;
     AspiInverseResult inv;
-    int first_exit = 0;
-    ppc_evaluate(&d->ppc, &d->st, t - d->t0, d->x, d->xd, d->dxd, &smp);
+    double tl = t - d->t0;
+    int exited, cut;
+    ppc_evaluate(&d->eff, &d->st, tl, h, d->x, d->xd, d->dxd, &smp);
+    exited = smp.clipped;
+    if (advance && exited && d->mode == 1) {
+        note(msg, msg_size, "inFunnel: at t = %g the tracking error e = %g reached or left the "
+             "funnel (%g, %g); the performance function is re-initialised from the error",
+             t, smp.e1, smp.funnelLow, smp.funnelUp);
+        ppc_reinit(&d->eff, &d->st, tl, smp.e1);
+        ppc_evaluate(&d->eff, &d->st, tl, h, d->x, d->xd, d->dxd, &smp);
+    }
     d->ud = d->mode == 1 ? smp.ud : d->xd;
     if (advance)
-        inv = aspi_inverse_step(&d->est, &d->mem, d->ud, d->ppc.vMin, d->ppc.vMax);
+        inv = aspi_inverse_step(&d->est, &d->mem, d->ud, d->eff.vMin, d->eff.vMax);
     else
-        inv = aspi_inverse_solve(&d->est, &d->mem, d->ud, d->ppc.vMin, d->ppc.vMax);
+        inv = aspi_inverse_solve(&d->est, &d->mem, d->ud, d->eff.vMin, d->eff.vMax);
+    cut = inv.status == ASPI_INV_BELOW || inv.status == ASPI_INV_ABOVE;
     d->v = inv.v;
     d->inverseResidual = inv.residual;
     d->inverseEvaluations = inv.iterations;
@@ -137,18 +197,23 @@ static int sample(ControllerData *d, double t, double h, int advance)
     d->funnelUp = smp.funnelUp;
     d->z1 = smp.z1;
     d->zetaHat = smp.zetaHat;
+    d->zetaCap = smp.zetaCap;
     d->aHat = smp.aHat;
     d->DHat = smp.DHat;
+    d->inFunnel = !exited;
     if (advance) {
+        if (cut && !d->st.saturated) {
+            note(msg, msg_size, "saturated: at t = %g the command u_d = %g um is out of reach; v is "
+                 "held at the limit %g A (%g um short); the adaptation is held while saturated",
+                 t, d->ud, d->v, inv.residual);
+            d->st.saturations++;
+        }
+        d->st.saturated = cut;
         if (d->mode == 1)
-            first_exit = ppc_adapt(&d->ppc, &d->st, &smp, h);
-        else
-            ppc_monitor(&d->st, &smp);
-        d->inFunnel = d->st.inFunnel;
-    } else {
-        d->inFunnel = d->st.inFunnel && !smp.clipped;
+            ppc_adapt(&d->eff, &d->st, &smp, h, cut);
     }
-    return first_exit;
+    d->saturated = advance ? d->st.saturated : cut;
+    d->funnelResets = d->st.funnelResets;
 }
 
 /* The parameters and the inputs as fmi2ExitInitializationMode requires them. */
@@ -166,6 +231,13 @@ static int check_parameters(const ControllerData *d, char *msg, size_t msg_size)
     return check_inputs(d, msg, msg_size);
 }
 
+static void set_limits(ControllerData *d)
+{
+    ppc_scale(&d->ppc, &d->eff);
+    d->stepLimit = ppc_step_limit(&d->eff, 0);
+    d->stepLimitDelayed = ppc_step_limit(&d->eff, 1);
+}
+
 static int initialize(void *data, double t0, char *msg, size_t msg_size)
 {
     ControllerData *d = (ControllerData *)data;
@@ -175,10 +247,13 @@ static int initialize(void *data, double t0, char *msg, size_t msg_size)
         snprintf(msg, msg_size, "startTime = %g: must be finite", t0);
         return MODEL_ERROR;
     }
+    set_limits(d);
     aspi_memory_reset(&d->mem);
-    ppc_reset(&d->ppc, &d->st);
+    ppc_reset(&d->eff, &d->st);
     d->t0 = t0;
-    sample(d, t0, 0.0, 0);
+    msg[0] = '\0';
+    sample(d, t0, 0.0, 0, msg, msg_size);
+    msg[0] = '\0';
     return MODEL_OK;
 }
 
@@ -186,33 +261,40 @@ static int initialize(void *data, double t0, char *msg, size_t msg_size)
 static int validate_state(const void *data, double t0, char *msg, size_t msg_size)
 {
     const ControllerData *d = (const ControllerData *)data;
-    const PpcParams *p = &d->ppc;
+    const PpcParams *p = &d->eff;
+    ControllerData expect;
     PpcState initial;
     if (check_parameters(d, msg, msg_size) != MODEL_OK)
         return MODEL_ERROR;
     if (aspi_memory_check(&d->est, &d->mem, msg, msg_size) != 0)
         return MODEL_ERROR;
-    if (!(d->st.zetaHat >= p->zetaMin && d->st.zetaHat <= p->zetaMax && d->st.DHat >= 0.0 &&
-          d->st.DHat <= p->DMax && fabs(d->st.aHat) <= ASPI_PPC_LIMIT))
-        return model_error(msg, msg_size, "estimates zetaHat = %g, DHat = %g, aHat = %g: outside their "
-                           "projection bounds", d->st.zetaHat, d->st.DHat, d->st.aHat);
+    /* the derived parameters are those of the parameters */
+    expect = *d;
+    set_limits(&expect);
+    if (memcmp(&expect.eff, &d->eff, sizeof d->eff) != 0 || expect.stepLimit != d->stepLimit ||
+        expect.stepLimitDelayed != d->stepLimitDelayed)
+        return model_error(msg, msg_size, "k1Eff = %g: the effective parameters are not those of "
+                           "tauModel = %g", d->eff.k1, d->ppc.tauModel);
+    if (ppc_state_check(p, &d->st, msg, msg_size) != 0)
+        return MODEL_ERROR;
     ppc_reset(p, &initial);
     if (d->mode == 0 && (d->st.zetaHat != initial.zetaHat || d->st.aHat != initial.aHat ||
-                         d->st.DHat != initial.DHat || d->st.warned))
+                         d->st.DHat != initial.DHat || d->st.funnelResets != 0))
         return model_error(msg, msg_size, "mode = 0 (no adaptation) but the estimates moved");
-    if ((unsigned)d->st.inFunnel > 1u || (unsigned)d->st.warned > 1u || (d->st.warned && d->st.inFunnel))
-        return model_error(msg, msg_size, "funnel flags inFunnel = %d, warned = %d are inconsistent",
-                           d->st.inFunnel, d->st.warned);
+    if (d->funnelResets != d->st.funnelResets || (unsigned)d->saturated > 1u ||
+        (unsigned)d->inFunnel > 1u)
+        return model_error(msg, msg_size, "funnelResets = %d, saturated = %d, inFunnel = %d: outputs "
+                           "inconsistent with the state", d->funnelResets, d->saturated, d->inFunnel);
     if (d->t0 != t0)
         return model_error(msg, msg_size, "the performance function starts at %g, not at startTime = %g",
                            d->t0, t0);
     if (!(d->v >= p->vMin && d->v <= p->vMax))
         return model_error(msg, msg_size, "v = %g: outside [vMin, vMax] = [%g, %g]", d->v, p->vMin, p->vMax);
-    if (!(d->rho >= p->rhoInf && d->rho <= p->rho0 * (1.0 + 4.0 * DBL_EPSILON)) || d->funnelLow != p->Mlow * d->rho ||
-        d->funnelUp != p->Mup * d->rho)
+    if (!(d->rho >= p->rhoInf && d->rho <= d->st.rho0 * (1.0 + 4.0 * DBL_EPSILON)) ||
+        d->funnelLow != p->Mlow * d->rho || d->funnelUp != p->Mup * d->rho)
         return model_error(msg, msg_size, "rho = %g, funnelLow = %g, funnelUp = %g: not a funnel of "
                            "rho0 = %g, rhoInf = %g, Mlow = %g, Mup = %g", d->rho, d->funnelLow, d->funnelUp,
-                           p->rho0, p->rhoInf, p->Mlow, p->Mup);
+                           d->st.rho0, p->rhoInf, p->Mlow, p->Mup);
     if (!(d->zetaHat >= p->zetaMin && d->zetaHat <= p->zetaMax && d->DHat >= 0.0 && d->DHat <= p->DMax &&
           fabs(d->aHat) <= ASPI_PPC_LIMIT))
         return model_error(msg, msg_size, "outputs zetaHat = %g, DHat = %g, aHat = %g: outside their "
@@ -226,15 +308,17 @@ static int validate_state(const void *data, double t0, char *msg, size_t msg_siz
 static int do_step(void *data, double t, double h, char *msg, size_t msg_size)
 {
     ControllerData *d = (ControllerData *)data;
-    if (sample(d, t, h, 1)) {
-        snprintf(msg, msg_size,
-                 "inFunnel: at t = %g the tracking error e = %g reached or left the funnel "
-                 "(%g, %g); z1 is computed from s clipped to the funnel edge, the estimates are "
-                 "held while outside, and inFunnel stays false for the rest of the run",
-                 t, d->e, d->funnelLow, d->funnelUp);
-        return MODEL_WARNING;
+    msg[0] = '\0';
+    if (!d->st.stepChecked) {
+        d->st.stepChecked = 1;
+        if (d->mode == 1 && h > d->stepLimit)
+            note(msg, msg_size, "tauModel = %g s: the step h = %g s exceeds the sampled loop's "
+                 "limit %g s (%g s with one sample of delay); reduce the step or set tauModel to "
+                 "the actuator's time constant (docs/timescale.md)",
+                 d->ppc.tauModel, h, d->stepLimit, d->stepLimitDelayed);
     }
-    return MODEL_OK;
+    sample(d, t, h, 1, msg, msg_size);
+    return msg[0] ? MODEL_WARNING : MODEL_OK;
 }
 
 static const ModelInterface model = {

@@ -57,81 +57,97 @@
     <!-- 12 --><ScalarVariable name="aHat" valueReference="18" description="adaptive estimate aHat of the plant's a used at this sample" causality="output" variability="continuous" initial="calculated"><Real unit="1/s"/></ScalarVariable>
     <!-- 13 --><ScalarVariable name="DHat" valueReference="19" description="adaptive disturbance bound DHat used at this sample" causality="output" variability="continuous" initial="calculated"><Real unit="um/s"/></ScalarVariable>
     <!-- 14 --><ScalarVariable name="inverseResidual" valueReference="20" description="Pi^_k(v) - u_d left by the inverse (0 when u_d is reachable in [vMin, vMax])" causality="output" variability="continuous" initial="calculated"><Real unit="um"/></ScalarVariable>
-    <!-- 15 --><ScalarVariable name="inFunnel" valueReference="0" description="false from the first sample at which the error reached or left the funnel" causality="output" variability="discrete" initial="calculated"><Boolean/></ScalarVariable>
-    <!-- 16 --><ScalarVariable name="inverseEvaluations" valueReference="10" description="evaluations of Pi^_k the inverse used at this sample (at most 64)" causality="output" variability="discrete" initial="calculated"><Integer/></ScalarVariable>
-    <!-- 17 --><ScalarVariable name="mode" valueReference="0" description="0 = compensator only (v = Pi^-1[xd]), 1 = prescribed performance adaptive control" causality="parameter" variability="fixed" initial="exact"><Integer start="1"/></ScalarVariable>
-    <!-- 18 --><ScalarVariable name="p0" valueReference="100" description="estimated model: linear weight (play with r = 0), &gt; 0" causality="parameter" variability="fixed" initial="exact"><Real unit="um/A" start="0.0284"/></ScalarVariable>
-    <!-- 19 --><ScalarVariable name="p[1]" valueReference="101" description="estimated model: weight of play operator 1 (&gt;= 0)" causality="parameter" variability="fixed" initial="exact"><Real unit="um/A" start="0.8593"/></ScalarVariable>
-    <!-- 20 --><ScalarVariable name="r[1]" valueReference="201" description="estimated model: threshold of play operator 1 (&gt;= 0, non-decreasing in i)" causality="parameter" variability="fixed" initial="exact"><Real unit="A" start="0.1"/></ScalarVariable>
-    <!-- 21 --><ScalarVariable name="p[2]" valueReference="102" description="estimated model: weight of play operator 2 (&gt;= 0)" causality="parameter" variability="fixed" initial="exact"><Real unit="um/A" start="0.1166"/></ScalarVariable>
-    <!-- 22 --><ScalarVariable name="r[2]" valueReference="202" description="estimated model: threshold of play operator 2 (&gt;= 0, non-decreasing in i)" causality="parameter" variability="fixed" initial="exact"><Real unit="A" start="1.2726"/></ScalarVariable>
-    <!-- 23 --><ScalarVariable name="p[3]" valueReference="103" description="estimated model: weight of play operator 3 (&gt;= 0)" causality="parameter" variability="fixed" initial="exact"><Real unit="um/A" start="0.1348"/></ScalarVariable>
-    <!-- 24 --><ScalarVariable name="r[3]" valueReference="203" description="estimated model: threshold of play operator 3 (&gt;= 0, non-decreasing in i)" causality="parameter" variability="fixed" initial="exact"><Real unit="A" start="1.5657"/></ScalarVariable>
-    <!-- 25 --><ScalarVariable name="p[4]" valueReference="104" description="estimated model: weight of play operator 4 (&gt;= 0)" causality="parameter" variability="fixed" initial="exact"><Real unit="um/A" start="0.2873"/></ScalarVariable>
-    <!-- 26 --><ScalarVariable name="r[4]" valueReference="204" description="estimated model: threshold of play operator 4 (&gt;= 0, non-decreasing in i)" causality="parameter" variability="fixed" initial="exact"><Real unit="A" start="1.8589"/></ScalarVariable>
-    <!-- 27 --><ScalarVariable name="p[5]" valueReference="105" description="estimated model: weight of play operator 5 (&gt;= 0)" causality="parameter" variability="fixed" initial="exact"><Real unit="um/A" start="0.1529"/></ScalarVariable>
-    <!-- 28 --><ScalarVariable name="r[5]" valueReference="205" description="estimated model: threshold of play operator 5 (&gt;= 0, non-decreasing in i)" causality="parameter" variability="fixed" initial="exact"><Real unit="A" start="2.152"/></ScalarVariable>
-    <!-- 29 --><ScalarVariable name="p[6]" valueReference="106" description="estimated model: weight of play operator 6 (&gt;= 0)" causality="parameter" variability="fixed" initial="exact"><Real unit="um/A" start="0.1704"/></ScalarVariable>
-    <!-- 30 --><ScalarVariable name="r[6]" valueReference="206" description="estimated model: threshold of play operator 6 (&gt;= 0, non-decreasing in i)" causality="parameter" variability="fixed" initial="exact"><Real unit="A" start="2.7383"/></ScalarVariable>
-    <!-- 31 --><ScalarVariable name="p[7]" valueReference="107" description="estimated model: weight of play operator 7 (&gt;= 0)" causality="parameter" variability="fixed" initial="exact"><Real unit="um/A" start="0.0348"/></ScalarVariable>
-    <!-- 32 --><ScalarVariable name="r[7]" valueReference="207" description="estimated model: threshold of play operator 7 (&gt;= 0, non-decreasing in i)" causality="parameter" variability="fixed" initial="exact"><Real unit="A" start="3.0314"/></ScalarVariable>
-    <!-- 33 --><ScalarVariable name="p[8]" valueReference="108" description="estimated model: weight of play operator 8 (&gt;= 0)" causality="parameter" variability="fixed" initial="exact"><Real unit="um/A" start="0.3617"/></ScalarVariable>
-    <!-- 34 --><ScalarVariable name="r[8]" valueReference="208" description="estimated model: threshold of play operator 8 (&gt;= 0, non-decreasing in i)" causality="parameter" variability="fixed" initial="exact"><Real unit="A" start="3.6177"/></ScalarVariable>
-    <!-- 35 --><ScalarVariable name="p[9]" valueReference="109" description="estimated model: weight of play operator 9 (&gt;= 0)" causality="parameter" variability="fixed" initial="exact"><Real unit="um/A" start="0.0"/></ScalarVariable>
-    <!-- 36 --><ScalarVariable name="r[9]" valueReference="209" description="estimated model: threshold of play operator 9 (&gt;= 0, non-decreasing in i)" causality="parameter" variability="fixed" initial="exact"><Real unit="A" start="0.0"/></ScalarVariable>
-    <!-- 37 --><ScalarVariable name="p[10]" valueReference="110" description="estimated model: weight of play operator 10 (&gt;= 0)" causality="parameter" variability="fixed" initial="exact"><Real unit="um/A" start="0.0"/></ScalarVariable>
-    <!-- 38 --><ScalarVariable name="r[10]" valueReference="210" description="estimated model: threshold of play operator 10 (&gt;= 0, non-decreasing in i)" causality="parameter" variability="fixed" initial="exact"><Real unit="A" start="0.0"/></ScalarVariable>
-    <!-- 39 --><ScalarVariable name="p[11]" valueReference="111" description="estimated model: weight of play operator 11 (&gt;= 0)" causality="parameter" variability="fixed" initial="exact"><Real unit="um/A" start="0.0"/></ScalarVariable>
-    <!-- 40 --><ScalarVariable name="r[11]" valueReference="211" description="estimated model: threshold of play operator 11 (&gt;= 0, non-decreasing in i)" causality="parameter" variability="fixed" initial="exact"><Real unit="A" start="0.0"/></ScalarVariable>
-    <!-- 41 --><ScalarVariable name="p[12]" valueReference="112" description="estimated model: weight of play operator 12 (&gt;= 0)" causality="parameter" variability="fixed" initial="exact"><Real unit="um/A" start="0.0"/></ScalarVariable>
-    <!-- 42 --><ScalarVariable name="r[12]" valueReference="212" description="estimated model: threshold of play operator 12 (&gt;= 0, non-decreasing in i)" causality="parameter" variability="fixed" initial="exact"><Real unit="A" start="0.0"/></ScalarVariable>
-    <!-- 43 --><ScalarVariable name="p[13]" valueReference="113" description="estimated model: weight of play operator 13 (&gt;= 0)" causality="parameter" variability="fixed" initial="exact"><Real unit="um/A" start="0.0"/></ScalarVariable>
-    <!-- 44 --><ScalarVariable name="r[13]" valueReference="213" description="estimated model: threshold of play operator 13 (&gt;= 0, non-decreasing in i)" causality="parameter" variability="fixed" initial="exact"><Real unit="A" start="0.0"/></ScalarVariable>
-    <!-- 45 --><ScalarVariable name="p[14]" valueReference="114" description="estimated model: weight of play operator 14 (&gt;= 0)" causality="parameter" variability="fixed" initial="exact"><Real unit="um/A" start="0.0"/></ScalarVariable>
-    <!-- 46 --><ScalarVariable name="r[14]" valueReference="214" description="estimated model: threshold of play operator 14 (&gt;= 0, non-decreasing in i)" causality="parameter" variability="fixed" initial="exact"><Real unit="A" start="0.0"/></ScalarVariable>
-    <!-- 47 --><ScalarVariable name="p[15]" valueReference="115" description="estimated model: weight of play operator 15 (&gt;= 0)" causality="parameter" variability="fixed" initial="exact"><Real unit="um/A" start="0.0"/></ScalarVariable>
-    <!-- 48 --><ScalarVariable name="r[15]" valueReference="215" description="estimated model: threshold of play operator 15 (&gt;= 0, non-decreasing in i)" causality="parameter" variability="fixed" initial="exact"><Real unit="A" start="0.0"/></ScalarVariable>
-    <!-- 49 --><ScalarVariable name="p[16]" valueReference="116" description="estimated model: weight of play operator 16 (&gt;= 0)" causality="parameter" variability="fixed" initial="exact"><Real unit="um/A" start="0.0"/></ScalarVariable>
-    <!-- 50 --><ScalarVariable name="r[16]" valueReference="216" description="estimated model: threshold of play operator 16 (&gt;= 0, non-decreasing in i)" causality="parameter" variability="fixed" initial="exact"><Real unit="A" start="0.0"/></ScalarVariable>
-    <!-- 51 --><ScalarVariable name="nPlay" valueReference="1" description="estimated model: number of play operators in use (0..16)" causality="parameter" variability="fixed" initial="exact"><Integer start="8"/></ScalarVariable>
-    <!-- 52 --><ScalarVariable name="q[1]" valueReference="301" description="estimated model: weight of shift operator 1 (&gt;= 0)" causality="parameter" variability="fixed" initial="exact"><Real unit="um/A" start="0.0567"/></ScalarVariable>
-    <!-- 53 --><ScalarVariable name="c[1]" valueReference="401" description="estimated model: slope of shift operator 1 (&gt; 0; c &gt; 1: left shift)" causality="parameter" variability="fixed" initial="exact"><Real start="1.1"/></ScalarVariable>
-    <!-- 54 --><ScalarVariable name="q[2]" valueReference="302" description="estimated model: weight of shift operator 2 (&gt;= 0)" causality="parameter" variability="fixed" initial="exact"><Real unit="um/A" start="0.0391"/></ScalarVariable>
-    <!-- 55 --><ScalarVariable name="c[2]" valueReference="402" description="estimated model: slope of shift operator 2 (&gt; 0; c &gt; 1: left shift)" causality="parameter" variability="fixed" initial="exact"><Real start="1.2"/></ScalarVariable>
-    <!-- 56 --><ScalarVariable name="q[3]" valueReference="303" description="estimated model: weight of shift operator 3 (&gt;= 0)" causality="parameter" variability="fixed" initial="exact"><Real unit="um/A" start="0.2777"/></ScalarVariable>
-    <!-- 57 --><ScalarVariable name="c[3]" valueReference="403" description="estimated model: slope of shift operator 3 (&gt; 0; c &gt; 1: left shift)" causality="parameter" variability="fixed" initial="exact"><Real start="1.8"/></ScalarVariable>
-    <!-- 58 --><ScalarVariable name="q[4]" valueReference="304" description="estimated model: weight of shift operator 4 (&gt;= 0)" causality="parameter" variability="fixed" initial="exact"><Real unit="um/A" start="0.0"/></ScalarVariable>
-    <!-- 59 --><ScalarVariable name="c[4]" valueReference="404" description="estimated model: slope of shift operator 4 (&gt; 0; c &gt; 1: left shift)" causality="parameter" variability="fixed" initial="exact"><Real start="1.0"/></ScalarVariable>
-    <!-- 60 --><ScalarVariable name="q[5]" valueReference="305" description="estimated model: weight of shift operator 5 (&gt;= 0)" causality="parameter" variability="fixed" initial="exact"><Real unit="um/A" start="0.0"/></ScalarVariable>
-    <!-- 61 --><ScalarVariable name="c[5]" valueReference="405" description="estimated model: slope of shift operator 5 (&gt; 0; c &gt; 1: left shift)" causality="parameter" variability="fixed" initial="exact"><Real start="1.0"/></ScalarVariable>
-    <!-- 62 --><ScalarVariable name="q[6]" valueReference="306" description="estimated model: weight of shift operator 6 (&gt;= 0)" causality="parameter" variability="fixed" initial="exact"><Real unit="um/A" start="0.0"/></ScalarVariable>
-    <!-- 63 --><ScalarVariable name="c[6]" valueReference="406" description="estimated model: slope of shift operator 6 (&gt; 0; c &gt; 1: left shift)" causality="parameter" variability="fixed" initial="exact"><Real start="1.0"/></ScalarVariable>
-    <!-- 64 --><ScalarVariable name="q[7]" valueReference="307" description="estimated model: weight of shift operator 7 (&gt;= 0)" causality="parameter" variability="fixed" initial="exact"><Real unit="um/A" start="0.0"/></ScalarVariable>
-    <!-- 65 --><ScalarVariable name="c[7]" valueReference="407" description="estimated model: slope of shift operator 7 (&gt; 0; c &gt; 1: left shift)" causality="parameter" variability="fixed" initial="exact"><Real start="1.0"/></ScalarVariable>
-    <!-- 66 --><ScalarVariable name="q[8]" valueReference="308" description="estimated model: weight of shift operator 8 (&gt;= 0)" causality="parameter" variability="fixed" initial="exact"><Real unit="um/A" start="0.0"/></ScalarVariable>
-    <!-- 67 --><ScalarVariable name="c[8]" valueReference="408" description="estimated model: slope of shift operator 8 (&gt; 0; c &gt; 1: left shift)" causality="parameter" variability="fixed" initial="exact"><Real start="1.0"/></ScalarVariable>
-    <!-- 68 --><ScalarVariable name="nShift" valueReference="2" description="estimated model: number of shift operators in use (0..8)" causality="parameter" variability="fixed" initial="exact"><Integer start="3"/></ScalarVariable>
-    <!-- 69 --><ScalarVariable name="g1" valueReference="500" description="estimated model: g(v) = -g1 v^2 + g2, g1 &gt;= 0" causality="parameter" variability="fixed" initial="exact"><Real unit="um/A2" start="0.0497"/></ScalarVariable>
-    <!-- 70 --><ScalarVariable name="g2" valueReference="501" description="estimated model: g(v) = -g1 v^2 + g2, g2 &gt;= 0" causality="parameter" variability="fixed" initial="exact"><Real unit="um" start="0.6205"/></ScalarVariable>
-    <!-- 71 --><ScalarVariable name="R1" valueReference="502" description="estimated model: saturation bound of the shift part H, &gt; 0" causality="parameter" variability="fixed" initial="exact"><Real unit="um" start="100.0"/></ScalarVariable>
-    <!-- 72 --><ScalarVariable name="vMin" valueReference="600" description="lower current limit of the inverse" causality="parameter" variability="fixed" initial="exact"><Real unit="A" start="-6.0"/></ScalarVariable>
-    <!-- 73 --><ScalarVariable name="vMax" valueReference="601" description="upper current limit of the inverse" causality="parameter" variability="fixed" initial="exact"><Real unit="A" start="6.0"/></ScalarVariable>
-    <!-- 74 --><ScalarVariable name="k1" valueReference="602" description="feedback gain k1" causality="parameter" variability="fixed" initial="exact"><Real unit="1/s" start="45.0"/></ScalarVariable>
-    <!-- 75 --><ScalarVariable name="etaZeta" valueReference="603" description="adaptation gain eta_zeta of zetaHat" causality="parameter" variability="fixed" initial="exact"><Real start="1.0"/></ScalarVariable>
-    <!-- 76 --><ScalarVariable name="GammaA" valueReference="604" description="adaptation gain Gamma_a of aHat" causality="parameter" variability="fixed" initial="exact"><Real unit="1/s2" start="1.0"/></ScalarVariable>
-    <!-- 77 --><ScalarVariable name="etaD" valueReference="605" description="adaptation gain eta_D of DHat" causality="parameter" variability="fixed" initial="exact"><Real unit="um2/s2" start="40.0"/></ScalarVariable>
-    <!-- 78 --><ScalarVariable name="rho0" valueReference="606" description="performance function at t0: rho(t0)" causality="parameter" variability="fixed" initial="exact"><Real unit="um" start="1.0"/></ScalarVariable>
-    <!-- 79 --><ScalarVariable name="rhoInf" valueReference="607" description="steady-state performance function rho(inf) &gt; 0" causality="parameter" variability="fixed" initial="exact"><Real unit="um" start="0.07"/></ScalarVariable>
-    <!-- 80 --><ScalarVariable name="lambda" valueReference="608" description="decay rate l of the performance function" causality="parameter" variability="fixed" initial="exact"><Real unit="1/s" start="1.0"/></ScalarVariable>
-    <!-- 81 --><ScalarVariable name="Mlow" valueReference="609" description="lower funnel factor (&lt; 0): Mlow rho &lt; e" causality="parameter" variability="fixed" initial="exact"><Real start="-10.0"/></ScalarVariable>
-    <!-- 82 --><ScalarVariable name="Mup" valueReference="610" description="upper funnel factor (&gt; 0): e &lt; Mup rho" causality="parameter" variability="fixed" initial="exact"><Real start="10.0"/></ScalarVariable>
-    <!-- 83 --><ScalarVariable name="zeta0" valueReference="611" description="initial zetaHat (the paper's choice: tau)" causality="parameter" variability="fixed" initial="exact"><Real unit="s" start="0.1"/></ScalarVariable>
-    <!-- 84 --><ScalarVariable name="a0" valueReference="612" description="initial aHat" causality="parameter" variability="fixed" initial="exact"><Real unit="1/s" start="0.0"/></ScalarVariable>
-    <!-- 85 --><ScalarVariable name="D0" valueReference="613" description="initial DHat" causality="parameter" variability="fixed" initial="exact"><Real unit="um/s" start="0.0"/></ScalarVariable>
-    <!-- 86 --><ScalarVariable name="zetaMin" valueReference="614" description="projection: lower bound of zetaHat (&gt; 0)" causality="parameter" variability="fixed" initial="exact"><Real unit="s" start="0.01"/></ScalarVariable>
-    <!-- 87 --><ScalarVariable name="zetaMax" valueReference="615" description="projection: upper bound of zetaHat" causality="parameter" variability="fixed" initial="exact"><Real unit="s" start="0.3"/></ScalarVariable>
-    <!-- 88 --><ScalarVariable name="DMax" valueReference="616" description="projection: upper bound of DHat" causality="parameter" variability="fixed" initial="exact"><Real unit="um/s" start="20.0"/></ScalarVariable>
-    <!-- 89 --><ScalarVariable name="satWidth" valueReference="617" description="boundary layer of the robust term: sat(z1 / satWidth) (the paper: 1)" causality="parameter" variability="fixed" initial="exact"><Real start="1.0"/></ScalarVariable>
+    <!-- 15 --><ScalarVariable name="zetaCap" valueReference="21" description="upper bound of zetaHat at this step: zetaMaxEff or less (sampled-loop bound)" causality="output" variability="continuous" initial="calculated"><Real unit="s"/></ScalarVariable>
+    <!-- 16 --><ScalarVariable name="k1Eff" valueReference="22" description="k1 in effect: k1 S, S = 0.1 s / tauModel" causality="output" variability="discrete" initial="calculated"><Real unit="1/s"/></ScalarVariable>
+    <!-- 17 --><ScalarVariable name="etaZetaEff" valueReference="23" description="etaZeta in effect: etaZeta / S^2" causality="output" variability="discrete" initial="calculated"><Real unit="s"/></ScalarVariable>
+    <!-- 18 --><ScalarVariable name="GammaAEff" valueReference="24" description="GammaA in effect: GammaA S^2" causality="output" variability="discrete" initial="calculated"><Real unit="1/s2"/></ScalarVariable>
+    <!-- 19 --><ScalarVariable name="etaDEff" valueReference="25" description="etaD in effect: etaD S^2" causality="output" variability="discrete" initial="calculated"><Real unit="um2/s2"/></ScalarVariable>
+    <!-- 20 --><ScalarVariable name="DMaxEff" valueReference="26" description="DMax in effect: DMax S" causality="output" variability="discrete" initial="calculated"><Real unit="um/s"/></ScalarVariable>
+    <!-- 21 --><ScalarVariable name="zeta0Eff" valueReference="27" description="zeta0 in effect: zeta0 / S" causality="output" variability="discrete" initial="calculated"><Real unit="s"/></ScalarVariable>
+    <!-- 22 --><ScalarVariable name="zetaMinEff" valueReference="28" description="zetaMin in effect: zetaMin / S" causality="output" variability="discrete" initial="calculated"><Real unit="s"/></ScalarVariable>
+    <!-- 23 --><ScalarVariable name="zetaMaxEff" valueReference="29" description="zetaMax in effect: zetaMax / S" causality="output" variability="discrete" initial="calculated"><Real unit="s"/></ScalarVariable>
+    <!-- 24 --><ScalarVariable name="a0Eff" valueReference="30" description="a0 in effect: a0 S" causality="output" variability="discrete" initial="calculated"><Real unit="1/s"/></ScalarVariable>
+    <!-- 25 --><ScalarVariable name="D0Eff" valueReference="31" description="D0 in effect: D0 S" causality="output" variability="discrete" initial="calculated"><Real unit="um/s"/></ScalarVariable>
+    <!-- 26 --><ScalarVariable name="stepLimit" valueReference="32" description="largest step of the documented range without a sample of delay (Gauss-Seidel)" causality="output" variability="discrete" initial="calculated"><Real unit="s"/></ScalarVariable>
+    <!-- 27 --><ScalarVariable name="stepLimitDelayed" valueReference="33" description="largest step of the documented range with one sample of delay (Jacobi)" causality="output" variability="discrete" initial="calculated"><Real unit="s"/></ScalarVariable>
+    <!-- 28 --><ScalarVariable name="inFunnel" valueReference="0" description="false at a sample at which the error had reached or left the funnel (mode 1: the funnel was then re-initialised)" causality="output" variability="discrete" initial="calculated"><Boolean/></ScalarVariable>
+    <!-- 29 --><ScalarVariable name="saturated" valueReference="1" description="true while the command is held at vMin or vMax (a saturation episode)" causality="output" variability="discrete" initial="calculated"><Boolean/></ScalarVariable>
+    <!-- 30 --><ScalarVariable name="funnelResets" valueReference="11" description="re-initialisations of the performance function after a funnel exit" causality="output" variability="discrete" initial="calculated"><Integer/></ScalarVariable>
+    <!-- 31 --><ScalarVariable name="inverseEvaluations" valueReference="10" description="evaluations of Pi^_k the inverse used at this sample (at most 64)" causality="output" variability="discrete" initial="calculated"><Integer/></ScalarVariable>
+    <!-- 32 --><ScalarVariable name="mode" valueReference="0" description="0 = compensator only (v = Pi^-1[xd]), 1 = prescribed performance adaptive control" causality="parameter" variability="fixed" initial="exact"><Integer start="1"/></ScalarVariable>
+    <!-- 33 --><ScalarVariable name="p0" valueReference="100" description="estimated model: linear weight (play with r = 0), &gt; 0" causality="parameter" variability="fixed" initial="exact"><Real unit="um/A" start="0.0284"/></ScalarVariable>
+    <!-- 34 --><ScalarVariable name="p[1]" valueReference="101" description="estimated model: weight of play operator 1 (&gt;= 0)" causality="parameter" variability="fixed" initial="exact"><Real unit="um/A" start="0.8593"/></ScalarVariable>
+    <!-- 35 --><ScalarVariable name="r[1]" valueReference="201" description="estimated model: threshold of play operator 1 (&gt;= 0, non-decreasing in i)" causality="parameter" variability="fixed" initial="exact"><Real unit="A" start="0.1"/></ScalarVariable>
+    <!-- 36 --><ScalarVariable name="p[2]" valueReference="102" description="estimated model: weight of play operator 2 (&gt;= 0)" causality="parameter" variability="fixed" initial="exact"><Real unit="um/A" start="0.1166"/></ScalarVariable>
+    <!-- 37 --><ScalarVariable name="r[2]" valueReference="202" description="estimated model: threshold of play operator 2 (&gt;= 0, non-decreasing in i)" causality="parameter" variability="fixed" initial="exact"><Real unit="A" start="1.2726"/></ScalarVariable>
+    <!-- 38 --><ScalarVariable name="p[3]" valueReference="103" description="estimated model: weight of play operator 3 (&gt;= 0)" causality="parameter" variability="fixed" initial="exact"><Real unit="um/A" start="0.1348"/></ScalarVariable>
+    <!-- 39 --><ScalarVariable name="r[3]" valueReference="203" description="estimated model: threshold of play operator 3 (&gt;= 0, non-decreasing in i)" causality="parameter" variability="fixed" initial="exact"><Real unit="A" start="1.5657"/></ScalarVariable>
+    <!-- 40 --><ScalarVariable name="p[4]" valueReference="104" description="estimated model: weight of play operator 4 (&gt;= 0)" causality="parameter" variability="fixed" initial="exact"><Real unit="um/A" start="0.2873"/></ScalarVariable>
+    <!-- 41 --><ScalarVariable name="r[4]" valueReference="204" description="estimated model: threshold of play operator 4 (&gt;= 0, non-decreasing in i)" causality="parameter" variability="fixed" initial="exact"><Real unit="A" start="1.8589"/></ScalarVariable>
+    <!-- 42 --><ScalarVariable name="p[5]" valueReference="105" description="estimated model: weight of play operator 5 (&gt;= 0)" causality="parameter" variability="fixed" initial="exact"><Real unit="um/A" start="0.1529"/></ScalarVariable>
+    <!-- 43 --><ScalarVariable name="r[5]" valueReference="205" description="estimated model: threshold of play operator 5 (&gt;= 0, non-decreasing in i)" causality="parameter" variability="fixed" initial="exact"><Real unit="A" start="2.152"/></ScalarVariable>
+    <!-- 44 --><ScalarVariable name="p[6]" valueReference="106" description="estimated model: weight of play operator 6 (&gt;= 0)" causality="parameter" variability="fixed" initial="exact"><Real unit="um/A" start="0.1704"/></ScalarVariable>
+    <!-- 45 --><ScalarVariable name="r[6]" valueReference="206" description="estimated model: threshold of play operator 6 (&gt;= 0, non-decreasing in i)" causality="parameter" variability="fixed" initial="exact"><Real unit="A" start="2.7383"/></ScalarVariable>
+    <!-- 46 --><ScalarVariable name="p[7]" valueReference="107" description="estimated model: weight of play operator 7 (&gt;= 0)" causality="parameter" variability="fixed" initial="exact"><Real unit="um/A" start="0.0348"/></ScalarVariable>
+    <!-- 47 --><ScalarVariable name="r[7]" valueReference="207" description="estimated model: threshold of play operator 7 (&gt;= 0, non-decreasing in i)" causality="parameter" variability="fixed" initial="exact"><Real unit="A" start="3.0314"/></ScalarVariable>
+    <!-- 48 --><ScalarVariable name="p[8]" valueReference="108" description="estimated model: weight of play operator 8 (&gt;= 0)" causality="parameter" variability="fixed" initial="exact"><Real unit="um/A" start="0.3617"/></ScalarVariable>
+    <!-- 49 --><ScalarVariable name="r[8]" valueReference="208" description="estimated model: threshold of play operator 8 (&gt;= 0, non-decreasing in i)" causality="parameter" variability="fixed" initial="exact"><Real unit="A" start="3.6177"/></ScalarVariable>
+    <!-- 50 --><ScalarVariable name="p[9]" valueReference="109" description="estimated model: weight of play operator 9 (&gt;= 0)" causality="parameter" variability="fixed" initial="exact"><Real unit="um/A" start="0.0"/></ScalarVariable>
+    <!-- 51 --><ScalarVariable name="r[9]" valueReference="209" description="estimated model: threshold of play operator 9 (&gt;= 0, non-decreasing in i)" causality="parameter" variability="fixed" initial="exact"><Real unit="A" start="0.0"/></ScalarVariable>
+    <!-- 52 --><ScalarVariable name="p[10]" valueReference="110" description="estimated model: weight of play operator 10 (&gt;= 0)" causality="parameter" variability="fixed" initial="exact"><Real unit="um/A" start="0.0"/></ScalarVariable>
+    <!-- 53 --><ScalarVariable name="r[10]" valueReference="210" description="estimated model: threshold of play operator 10 (&gt;= 0, non-decreasing in i)" causality="parameter" variability="fixed" initial="exact"><Real unit="A" start="0.0"/></ScalarVariable>
+    <!-- 54 --><ScalarVariable name="p[11]" valueReference="111" description="estimated model: weight of play operator 11 (&gt;= 0)" causality="parameter" variability="fixed" initial="exact"><Real unit="um/A" start="0.0"/></ScalarVariable>
+    <!-- 55 --><ScalarVariable name="r[11]" valueReference="211" description="estimated model: threshold of play operator 11 (&gt;= 0, non-decreasing in i)" causality="parameter" variability="fixed" initial="exact"><Real unit="A" start="0.0"/></ScalarVariable>
+    <!-- 56 --><ScalarVariable name="p[12]" valueReference="112" description="estimated model: weight of play operator 12 (&gt;= 0)" causality="parameter" variability="fixed" initial="exact"><Real unit="um/A" start="0.0"/></ScalarVariable>
+    <!-- 57 --><ScalarVariable name="r[12]" valueReference="212" description="estimated model: threshold of play operator 12 (&gt;= 0, non-decreasing in i)" causality="parameter" variability="fixed" initial="exact"><Real unit="A" start="0.0"/></ScalarVariable>
+    <!-- 58 --><ScalarVariable name="p[13]" valueReference="113" description="estimated model: weight of play operator 13 (&gt;= 0)" causality="parameter" variability="fixed" initial="exact"><Real unit="um/A" start="0.0"/></ScalarVariable>
+    <!-- 59 --><ScalarVariable name="r[13]" valueReference="213" description="estimated model: threshold of play operator 13 (&gt;= 0, non-decreasing in i)" causality="parameter" variability="fixed" initial="exact"><Real unit="A" start="0.0"/></ScalarVariable>
+    <!-- 60 --><ScalarVariable name="p[14]" valueReference="114" description="estimated model: weight of play operator 14 (&gt;= 0)" causality="parameter" variability="fixed" initial="exact"><Real unit="um/A" start="0.0"/></ScalarVariable>
+    <!-- 61 --><ScalarVariable name="r[14]" valueReference="214" description="estimated model: threshold of play operator 14 (&gt;= 0, non-decreasing in i)" causality="parameter" variability="fixed" initial="exact"><Real unit="A" start="0.0"/></ScalarVariable>
+    <!-- 62 --><ScalarVariable name="p[15]" valueReference="115" description="estimated model: weight of play operator 15 (&gt;= 0)" causality="parameter" variability="fixed" initial="exact"><Real unit="um/A" start="0.0"/></ScalarVariable>
+    <!-- 63 --><ScalarVariable name="r[15]" valueReference="215" description="estimated model: threshold of play operator 15 (&gt;= 0, non-decreasing in i)" causality="parameter" variability="fixed" initial="exact"><Real unit="A" start="0.0"/></ScalarVariable>
+    <!-- 64 --><ScalarVariable name="p[16]" valueReference="116" description="estimated model: weight of play operator 16 (&gt;= 0)" causality="parameter" variability="fixed" initial="exact"><Real unit="um/A" start="0.0"/></ScalarVariable>
+    <!-- 65 --><ScalarVariable name="r[16]" valueReference="216" description="estimated model: threshold of play operator 16 (&gt;= 0, non-decreasing in i)" causality="parameter" variability="fixed" initial="exact"><Real unit="A" start="0.0"/></ScalarVariable>
+    <!-- 66 --><ScalarVariable name="nPlay" valueReference="1" description="estimated model: number of play operators in use (0..16)" causality="parameter" variability="fixed" initial="exact"><Integer start="8"/></ScalarVariable>
+    <!-- 67 --><ScalarVariable name="q[1]" valueReference="301" description="estimated model: weight of shift operator 1 (&gt;= 0)" causality="parameter" variability="fixed" initial="exact"><Real unit="um/A" start="0.0567"/></ScalarVariable>
+    <!-- 68 --><ScalarVariable name="c[1]" valueReference="401" description="estimated model: slope of shift operator 1 (&gt; 0; c &gt; 1: left shift)" causality="parameter" variability="fixed" initial="exact"><Real start="1.1"/></ScalarVariable>
+    <!-- 69 --><ScalarVariable name="q[2]" valueReference="302" description="estimated model: weight of shift operator 2 (&gt;= 0)" causality="parameter" variability="fixed" initial="exact"><Real unit="um/A" start="0.0391"/></ScalarVariable>
+    <!-- 70 --><ScalarVariable name="c[2]" valueReference="402" description="estimated model: slope of shift operator 2 (&gt; 0; c &gt; 1: left shift)" causality="parameter" variability="fixed" initial="exact"><Real start="1.2"/></ScalarVariable>
+    <!-- 71 --><ScalarVariable name="q[3]" valueReference="303" description="estimated model: weight of shift operator 3 (&gt;= 0)" causality="parameter" variability="fixed" initial="exact"><Real unit="um/A" start="0.2777"/></ScalarVariable>
+    <!-- 72 --><ScalarVariable name="c[3]" valueReference="403" description="estimated model: slope of shift operator 3 (&gt; 0; c &gt; 1: left shift)" causality="parameter" variability="fixed" initial="exact"><Real start="1.8"/></ScalarVariable>
+    <!-- 73 --><ScalarVariable name="q[4]" valueReference="304" description="estimated model: weight of shift operator 4 (&gt;= 0)" causality="parameter" variability="fixed" initial="exact"><Real unit="um/A" start="0.0"/></ScalarVariable>
+    <!-- 74 --><ScalarVariable name="c[4]" valueReference="404" description="estimated model: slope of shift operator 4 (&gt; 0; c &gt; 1: left shift)" causality="parameter" variability="fixed" initial="exact"><Real start="1.0"/></ScalarVariable>
+    <!-- 75 --><ScalarVariable name="q[5]" valueReference="305" description="estimated model: weight of shift operator 5 (&gt;= 0)" causality="parameter" variability="fixed" initial="exact"><Real unit="um/A" start="0.0"/></ScalarVariable>
+    <!-- 76 --><ScalarVariable name="c[5]" valueReference="405" description="estimated model: slope of shift operator 5 (&gt; 0; c &gt; 1: left shift)" causality="parameter" variability="fixed" initial="exact"><Real start="1.0"/></ScalarVariable>
+    <!-- 77 --><ScalarVariable name="q[6]" valueReference="306" description="estimated model: weight of shift operator 6 (&gt;= 0)" causality="parameter" variability="fixed" initial="exact"><Real unit="um/A" start="0.0"/></ScalarVariable>
+    <!-- 78 --><ScalarVariable name="c[6]" valueReference="406" description="estimated model: slope of shift operator 6 (&gt; 0; c &gt; 1: left shift)" causality="parameter" variability="fixed" initial="exact"><Real start="1.0"/></ScalarVariable>
+    <!-- 79 --><ScalarVariable name="q[7]" valueReference="307" description="estimated model: weight of shift operator 7 (&gt;= 0)" causality="parameter" variability="fixed" initial="exact"><Real unit="um/A" start="0.0"/></ScalarVariable>
+    <!-- 80 --><ScalarVariable name="c[7]" valueReference="407" description="estimated model: slope of shift operator 7 (&gt; 0; c &gt; 1: left shift)" causality="parameter" variability="fixed" initial="exact"><Real start="1.0"/></ScalarVariable>
+    <!-- 81 --><ScalarVariable name="q[8]" valueReference="308" description="estimated model: weight of shift operator 8 (&gt;= 0)" causality="parameter" variability="fixed" initial="exact"><Real unit="um/A" start="0.0"/></ScalarVariable>
+    <!-- 82 --><ScalarVariable name="c[8]" valueReference="408" description="estimated model: slope of shift operator 8 (&gt; 0; c &gt; 1: left shift)" causality="parameter" variability="fixed" initial="exact"><Real start="1.0"/></ScalarVariable>
+    <!-- 83 --><ScalarVariable name="nShift" valueReference="2" description="estimated model: number of shift operators in use (0..8)" causality="parameter" variability="fixed" initial="exact"><Integer start="3"/></ScalarVariable>
+    <!-- 84 --><ScalarVariable name="g1" valueReference="500" description="estimated model: g(v) = -g1 v^2 + g2, g1 &gt;= 0" causality="parameter" variability="fixed" initial="exact"><Real unit="um/A2" start="0.0497"/></ScalarVariable>
+    <!-- 85 --><ScalarVariable name="g2" valueReference="501" description="estimated model: g(v) = -g1 v^2 + g2, g2 &gt;= 0" causality="parameter" variability="fixed" initial="exact"><Real unit="um" start="0.6205"/></ScalarVariable>
+    <!-- 86 --><ScalarVariable name="R1" valueReference="502" description="estimated model: saturation bound of the shift part H, &gt; 0" causality="parameter" variability="fixed" initial="exact"><Real unit="um" start="100.0"/></ScalarVariable>
+    <!-- 87 --><ScalarVariable name="tauModel" valueReference="618" description="time constant of the actuator the gains are scaled to (the paper's: 0.1)" causality="parameter" variability="fixed" initial="exact"><Real unit="s" start="0.1"/></ScalarVariable>
+    <!-- 88 --><ScalarVariable name="vMin" valueReference="600" description="lower current limit of the inverse" causality="parameter" variability="fixed" initial="exact"><Real unit="A" start="-6.0"/></ScalarVariable>
+    <!-- 89 --><ScalarVariable name="vMax" valueReference="601" description="upper current limit of the inverse" causality="parameter" variability="fixed" initial="exact"><Real unit="A" start="6.0"/></ScalarVariable>
+    <!-- 90 --><ScalarVariable name="k1" valueReference="602" description="feedback gain k1 at tauModel = 0.1 s (in effect: k1Eff)" causality="parameter" variability="fixed" initial="exact"><Real unit="1/s" start="45.0"/></ScalarVariable>
+    <!-- 91 --><ScalarVariable name="etaZeta" valueReference="603" description="adaptation gain eta_zeta of zetaHat at tauModel = 0.1 s (in effect: etaZetaEff)" causality="parameter" variability="fixed" initial="exact"><Real unit="s" start="1.0"/></ScalarVariable>
+    <!-- 92 --><ScalarVariable name="GammaA" valueReference="604" description="adaptation gain Gamma_a of aHat at tauModel = 0.1 s (in effect: GammaAEff)" causality="parameter" variability="fixed" initial="exact"><Real unit="1/s2" start="1.0"/></ScalarVariable>
+    <!-- 93 --><ScalarVariable name="etaD" valueReference="605" description="adaptation gain eta_D of DHat at tauModel = 0.1 s (in effect: etaDEff)" causality="parameter" variability="fixed" initial="exact"><Real unit="um2/s2" start="40.0"/></ScalarVariable>
+    <!-- 94 --><ScalarVariable name="rho0" valueReference="606" description="performance function at t0: rho(t0)" causality="parameter" variability="fixed" initial="exact"><Real unit="um" start="1.0"/></ScalarVariable>
+    <!-- 95 --><ScalarVariable name="rhoInf" valueReference="607" description="steady-state performance function rho(inf) &gt; 0" causality="parameter" variability="fixed" initial="exact"><Real unit="um" start="0.07"/></ScalarVariable>
+    <!-- 96 --><ScalarVariable name="lambda" valueReference="608" description="decay rate l of the performance function" causality="parameter" variability="fixed" initial="exact"><Real unit="1/s" start="1.0"/></ScalarVariable>
+    <!-- 97 --><ScalarVariable name="Mlow" valueReference="609" description="lower funnel factor (&lt; 0): Mlow rho &lt; e" causality="parameter" variability="fixed" initial="exact"><Real start="-10.0"/></ScalarVariable>
+    <!-- 98 --><ScalarVariable name="Mup" valueReference="610" description="upper funnel factor (&gt; 0): e &lt; Mup rho" causality="parameter" variability="fixed" initial="exact"><Real start="10.0"/></ScalarVariable>
+    <!-- 99 --><ScalarVariable name="zeta0" valueReference="611" description="initial zetaHat at tauModel = 0.1 s (the paper's choice: tau; in effect: zeta0Eff)" causality="parameter" variability="fixed" initial="exact"><Real unit="s" start="0.1"/></ScalarVariable>
+    <!-- 100 --><ScalarVariable name="a0" valueReference="612" description="initial aHat at tauModel = 0.1 s (in effect: a0Eff)" causality="parameter" variability="fixed" initial="exact"><Real unit="1/s" start="0.0"/></ScalarVariable>
+    <!-- 101 --><ScalarVariable name="D0" valueReference="613" description="initial DHat at tauModel = 0.1 s (in effect: D0Eff)" causality="parameter" variability="fixed" initial="exact"><Real unit="um/s" start="0.0"/></ScalarVariable>
+    <!-- 102 --><ScalarVariable name="zetaMin" valueReference="614" description="projection: lower bound of zetaHat (&gt; 0) at tauModel = 0.1 s (in effect: zetaMinEff)" causality="parameter" variability="fixed" initial="exact"><Real unit="s" start="0.01"/></ScalarVariable>
+    <!-- 103 --><ScalarVariable name="zetaMax" valueReference="615" description="projection: upper bound of zetaHat at tauModel = 0.1 s (in effect: zetaMaxEff)" causality="parameter" variability="fixed" initial="exact"><Real unit="s" start="0.3"/></ScalarVariable>
+    <!-- 104 --><ScalarVariable name="DMax" valueReference="616" description="projection: upper bound of DHat at tauModel = 0.1 s (in effect: DMaxEff)" causality="parameter" variability="fixed" initial="exact"><Real unit="um/s" start="20.0"/></ScalarVariable>
+    <!-- 105 --><ScalarVariable name="satWidth" valueReference="617" description="boundary layer of the robust term: sat(z1 / satWidth) (the paper: 1)" causality="parameter" variability="fixed" initial="exact"><Real start="1.0"/></ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -148,21 +164,51 @@
       <Unknown index="14" dependencies=""/>
       <Unknown index="15" dependencies=""/>
       <Unknown index="16" dependencies=""/>
+      <Unknown index="17" dependencies=""/>
+      <Unknown index="18" dependencies=""/>
+      <Unknown index="19" dependencies=""/>
+      <Unknown index="20" dependencies=""/>
+      <Unknown index="21" dependencies=""/>
+      <Unknown index="22" dependencies=""/>
+      <Unknown index="23" dependencies=""/>
+      <Unknown index="24" dependencies=""/>
+      <Unknown index="25" dependencies=""/>
+      <Unknown index="26" dependencies=""/>
+      <Unknown index="27" dependencies=""/>
+      <Unknown index="28" dependencies=""/>
+      <Unknown index="29" dependencies=""/>
+      <Unknown index="30" dependencies=""/>
+      <Unknown index="31" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
-      <Unknown index="4" dependencies="1 2 3 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89"/>
-      <Unknown index="5" dependencies="1 2 3 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89"/>
-      <Unknown index="6" dependencies="1 2 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89"/>
-      <Unknown index="7" dependencies="17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89"/>
-      <Unknown index="8" dependencies="17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89"/>
-      <Unknown index="9" dependencies="17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89"/>
-      <Unknown index="10" dependencies="1 2 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89"/>
-      <Unknown index="11" dependencies="17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89"/>
-      <Unknown index="12" dependencies="17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89"/>
-      <Unknown index="13" dependencies="17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89"/>
-      <Unknown index="14" dependencies="1 2 3 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89"/>
-      <Unknown index="15" dependencies="1 2 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89"/>
-      <Unknown index="16" dependencies="1 2 3 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89"/>
+      <Unknown index="4"/>
+      <Unknown index="5"/>
+      <Unknown index="6"/>
+      <Unknown index="7"/>
+      <Unknown index="8"/>
+      <Unknown index="9"/>
+      <Unknown index="10"/>
+      <Unknown index="11"/>
+      <Unknown index="12"/>
+      <Unknown index="13"/>
+      <Unknown index="14"/>
+      <Unknown index="15"/>
+      <Unknown index="16"/>
+      <Unknown index="17"/>
+      <Unknown index="18"/>
+      <Unknown index="19"/>
+      <Unknown index="20"/>
+      <Unknown index="21"/>
+      <Unknown index="22"/>
+      <Unknown index="23"/>
+      <Unknown index="24"/>
+      <Unknown index="25"/>
+      <Unknown index="26"/>
+      <Unknown index="27"/>
+      <Unknown index="28"/>
+      <Unknown index="29"/>
+      <Unknown index="30"/>
+      <Unknown index="31"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -78,11 +78,8 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
     }
     inst->g.time = end;
     inst->g.last_successful = end;
-    if (rc == MODEL_WARNING) {
+    if (rc == MODEL_WARNING) /* logged; the step succeeded (some masters abort on fmi2Warning) */
         glue_log(inst, fmi2Warning, LOG_WARNING, "%s: %s", __func__, inst->msg);
-        inst->g.last_step_status = fmi2Warning;
-        return fmi2Warning;
-    }
     inst->g.last_step_status = fmi2OK;
     return fmi2OK;
 }

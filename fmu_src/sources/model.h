@@ -69,7 +69,8 @@ typedef struct {
      * data may be changed (the glue restores it). */
     int (*initialize)(void *data, double t0, char *msg, size_t msg_size);
     /* One communication step [t, t + h) with the inputs held (the glue has checked that
-     * they are finite). MODEL_WARNING: the step is done and msg is logged as a warning.
+     * they are finite). MODEL_WARNING: the step is done, msg is logged
+     * (category logStatusWarning) and fmi2DoStep still returns fmi2OK.
      * MODEL_ERROR: msg names the input to change, and data must be unchanged (a model
      * checks before it changes anything; the glue keeps no rollback copy). */
     int (*do_step)(void *data, double t, double h, char *msg, size_t msg_size);

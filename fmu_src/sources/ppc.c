@@ -15,6 +15,7 @@ int ppc_params_check(const PpcParams *prm, char *msg, size_t msg_size)
         {"zeta0", prm->zeta0}, {"a0", prm->a0}, {"D0", prm->D0},
         {"zetaMin", prm->zetaMin}, {"zetaMax", prm->zetaMax}, {"DMax", prm->DMax},
         {"satWidth", prm->satWidth}, {"vMin", prm->vMin}, {"vMax", prm->vMax},
+        {"tauModel", prm->tauModel},
     };
     size_t i;
     for (i = 0; i < sizeof all / sizeof all[0]; i++)
@@ -25,6 +26,8 @@ int ppc_params_check(const PpcParams *prm, char *msg, size_t msg_size)
     for (i = 0; i < 4; i++)
         if (all[i].value < 0.0)
             FAIL("%s = %g: gains must be >= 0", all[i].name, all[i].value);
+    if (prm->tauModel <= 0.0)
+        FAIL("tauModel = %g: the model time constant must be > 0 (s)", prm->tauModel);
     if (prm->rhoInf <= 0.0)
         FAIL("rhoInf = %g: the steady-state funnel width must be > 0", prm->rhoInf);
     if (prm->rho0 < prm->rhoInf)
@@ -58,15 +61,102 @@ int ppc_params_check(const PpcParams *prm, char *msg, size_t msg_size)
     return 0;
 }
 
+int ppc_state_check(const PpcParams *prm, const PpcState *st, char *msg, size_t msg_size)
+{
+    if (!(st->zetaHat >= prm->zetaMin && st->zetaHat <= prm->zetaMax))
+        FAIL("zetaHat = %g: outside [zetaMinEff, zetaMaxEff] = [%g, %g]", st->zetaHat,
+             prm->zetaMin, prm->zetaMax);
+    if (!(st->DHat >= 0.0 && st->DHat <= prm->DMax))
+        FAIL("DHat = %g: outside [0, DMaxEff] = [0, %g]", st->DHat, prm->DMax);
+    if (!(fabs(st->aHat) <= ASPI_PPC_LIMIT))
+        FAIL("aHat = %g: must be finite, |aHat| <= %g", st->aHat, ASPI_PPC_LIMIT);
+    if (!(st->rho0 >= prm->rhoInf && st->rho0 <= ASPI_PPC_LIMIT))
+        FAIL("rho = %g: the re-initialised performance function must start in [rhoInf, %g]",
+             st->rho0, ASPI_PPC_LIMIT);
+    if (!(st->tReset >= 0.0 && isfinite(st->tReset)))
+        FAIL("rho: re-initialisation time %g must be finite and >= 0", st->tReset);
+    if (st->funnelResets < 0)
+        FAIL("funnelResets = %d: must be >= 0", st->funnelResets);
+    if (st->saturations < 0)
+        FAIL("saturated: episode count %d must be >= 0", st->saturations);
+    if ((st->saturated != 0 && st->saturated != 1) || (st->stepChecked != 0 && st->stepChecked != 1))
+        FAIL("saturated = %d: internal flags must be 0 or 1 (step checked %d)", st->saturated,
+             st->stepChecked);
+    if (msg && msg_size)
+        msg[0] = '\0';
+    return 0;
+}
+
 #undef FAIL
+
+void ppc_scale(const PpcParams *prm, PpcParams *eff)
+{
+    double S = ASPI_PPC_TAU_REF / prm->tauModel;
+    *eff = *prm;
+    eff->k1 = prm->k1 * S;
+    eff->GammaA = prm->GammaA * S * S;
+    eff->etaD = prm->etaD * S * S;
+    eff->etaZeta = prm->etaZeta / (S * S);
+    eff->DMax = prm->DMax * S;
+    eff->D0 = prm->D0 * S;
+    eff->a0 = prm->a0 * S;
+    eff->zeta0 = prm->zeta0 / S;
+    eff->zetaMin = prm->zetaMin / S;
+    eff->zetaMax = prm->zetaMax / S;
+}
+
+/* dz1/ds at s = 0: z1 ~ c s near the funnel's centre */
+static double centre_slope(const PpcParams *prm)
+{
+    return 0.5 * (1.0 / -prm->Mlow + 1.0 / prm->Mup);
+}
+
+double ppc_loop_gain(const PpcParams *eff)
+{
+    /* u_d1 = -k1 z1/r1 + e1 rho'/rho - DHat sat(z1/w) + ... linearised in e1 at s = 0:
+     * z1/r1 ~ e1, e1 rho'/rho = -lambda (rho - rhoInf)/rho e1, DHat sat(z1/w) ~ DHat c/(w rho) e1;
+     * the bracket is monotone in 1/rho, so its maximum is at rho = rhoInf or rho0. */
+    double robust = eff->DMax * centre_slope(eff) / eff->satWidth;
+    double at_inf = robust / eff->rhoInf;
+    double at_0 = (eff->lambda * (eff->rho0 - eff->rhoInf) + robust) / eff->rho0;
+    return eff->k1 + (at_inf > at_0 ? at_inf : at_0);
+}
+
+double ppc_zeta_cap(const PpcParams *eff, double h)
+{
+    double K = ppc_loop_gain(eff), q = expm1(h / eff->tauModel);
+    if (!(h > 0.0) || !(K > 0.0) || !(q > 0.0))
+        return ASPI_PPC_LIMIT;
+    return 1.0 / (q * K);
+}
+
+double ppc_step_limit(const PpcParams *eff, int delayed)
+{
+    double G = eff->zeta0 * ppc_loop_gain(eff), phi, limit;
+    if (!(G > 0.0))
+        return ASPI_PPC_LIMIT;
+    if (!delayed) {
+        /* x+ = phi x - (1 - phi) G x: pole phi - (1 - phi) G >= 0 <=> h/tau <= ln(1 + 1/G) */
+        limit = eff->tauModel * log1p(1.0 / G);
+    } else {
+        /* z^2 - phi z + (1 - phi) G = 0 has real roots <=> phi^2 + 4 G phi - 4 G >= 0 */
+        phi = 2.0 * (sqrt(G * G + G) - G);
+        limit = -eff->tauModel * log(phi);
+    }
+    return limit < ASPI_PPC_LIMIT ? limit : ASPI_PPC_LIMIT;
+}
 
 void ppc_reset(const PpcParams *prm, PpcState *st)
 {
     st->aHat = prm->a0;
     st->zetaHat = prm->zeta0;
     st->DHat = prm->D0;
-    st->inFunnel = 1;
-    st->warned = 0;
+    st->rho0 = prm->rho0;
+    st->tReset = 0.0;
+    st->funnelResets = 0;
+    st->saturated = 0;
+    st->saturations = 0;
+    st->stepChecked = 0;
 }
 
 /* Finite and within [-ASPI_PPC_LIMIT, ASPI_PPC_LIMIT]; NaN (only from absurd but finite
@@ -83,23 +173,32 @@ static double clamp(double v, double lo, double hi)
     return v < lo ? lo : (v > hi ? hi : v);
 }
 
-double ppc_rho(const PpcParams *prm, double t, double *drho)
+double ppc_rho(const PpcParams *prm, const PpcState *st, double t, double *drho)
 {
-    double decay = (prm->rho0 - prm->rhoInf) * exp(-prm->lambda * (t > 0.0 ? t : 0.0));
+    double dt = t > st->tReset ? t - st->tReset : 0.0;
+    double decay = (st->rho0 - prm->rhoInf) * exp(-prm->lambda * dt);
     if (drho)
         *drho = -prm->lambda * decay;   /* finite or -inf, never NaN */
     return decay + prm->rhoInf;         /* >= rhoInf > 0 */
 }
 
-void ppc_evaluate(const PpcParams *prm, const PpcState *st, double t, double x, double xd,
-                  double dxd, PpcSample *out)
+/* zetaHat's upper projection bound at step h */
+static double zeta_upper(const PpcParams *prm, double h)
+{
+    double cap = ppc_zeta_cap(prm, h);
+    cap = cap < prm->zetaMax ? cap : prm->zetaMax;
+    return cap > prm->zetaMin ? cap : prm->zetaMin;
+}
+
+void ppc_evaluate(const PpcParams *prm, const PpcState *st, double t, double h, double x,
+                  double xd, double dxd, PpcSample *out)
 {
     double width = prm->Mup - prm->Mlow;
     double edge = ASPI_PPC_EDGE * width;
     double lo = prm->Mlow + edge, hi = prm->Mup - edge;
-    double rho, drho, e1, s_raw, s, dl, du, z1, r1, sat, ud1;
+    double rho, drho, e1, s_raw, s, dl, du, z1, r1, sat, ud1, zeta, cap;
 
-    rho = ppc_rho(prm, t, &drho);
+    rho = ppc_rho(prm, st, t, &drho);
     e1 = x - xd;                          /* may overflow to +-inf for absurd inputs */
     s_raw = e1 / rho;
     out->clipped = !(s_raw > lo && s_raw < hi);
@@ -111,6 +210,8 @@ void ppc_evaluate(const PpcParams *prm, const PpcState *st, double t, double x, 
     z1 = 0.5 * log(dl / du);
     r1 = bounded(0.5 / rho * (1.0 / dl + 1.0 / du));
     sat = clamp(z1 / prm->satWidth, -1.0, 1.0);
+    cap = zeta_upper(prm, h);
+    zeta = st->zetaHat < cap ? st->zetaHat : cap;
 
     ud1 = bounded(-prm->k1 * z1 / r1) + bounded(dxd) + bounded(s_raw * drho)
           - bounded(st->aHat * x) - bounded(st->DHat * sat);
@@ -125,42 +226,57 @@ void ppc_evaluate(const PpcParams *prm, const PpcState *st, double t, double x, 
     out->z1 = z1;
     out->r1 = r1;
     out->ud1 = ud1;
-    out->ud = bounded(st->zetaHat * ud1);
+    out->ud = bounded(zeta * ud1);
     out->aHat = st->aHat;
-    out->zetaHat = st->zetaHat;
+    out->zetaHat = zeta;
+    out->zetaCap = cap;
     out->DHat = st->DHat;
     out->x = x;
 }
 
-void ppc_monitor(PpcState *st, const PpcSample *smp)
+void ppc_reinit(const PpcParams *prm, PpcState *st, double t, double e1)
 {
-    if (smp->clipped)
-        st->inFunnel = 0;
+    double side = e1 >= 0.0 ? prm->Mup : -prm->Mlow;
+    double rho0 = bounded(fabs(e1) / (ASPI_PPC_RESET_POSITION * side));
+    st->rho0 = rho0 > prm->rhoInf ? rho0 : prm->rhoInf;
+    st->tReset = t;
+    if (st->funnelResets < 2147483647)
+        st->funnelResets++;
 }
 
-int ppc_adapt(const PpcParams *prm, PpcState *st, const PpcSample *smp, double h)
+double ppc_eta_zeta(const PpcParams *prm, const PpcSample *smp)
+{
+    /* Linearised at s = 0 with u_d1 slowly varying, e1 and the estimate's error zeta~
+     * form  e1' = -k1 e1 + b_p zeta~ u_d1,  zeta~' = -eta (c/rho)^2 u_d1 e1: natural
+     * frequency w^2 = eta b_p (c u_d1 / rho)^2, damping k1 / (2 w). Keeping w <= k1 (damping
+     * >= 1/2) bounds eta by k1^2 rho^2 / (b_p c^2 u_d1^2), with b_p = 1 / zetaHat. */
+    double c = centre_slope(prm), q = c * smp->ud1, bound;
+    if (!(prm->k1 > 0.0) || q == 0.0)
+        return prm->etaZeta;
+    bound = prm->k1 * prm->k1 * smp->rho * smp->rho * smp->zetaHat / (q * q);
+    return bound < prm->etaZeta ? bound : prm->etaZeta;
+}
+
+void ppc_adapt(const PpcParams *prm, PpcState *st, const PpcSample *smp, double h,
+               int saturated)
 {
     double rz, da, dzeta, dD;
-    if (smp->clipped) {
-        /* z1 and r1 are those of the clipped s, not of the error: the laws' derivation
-         * does not hold, so the estimates are held until the error is back inside. */
-        st->inFunnel = 0;
-        if (!st->warned) {
-            st->warned = 1;
-            return 1;
-        }
-        return 0;
-    }
+    if (smp->clipped)
+        return;  /* z1, r1 are those of the clipped s: the laws' derivation does not hold */
     /* The right-hand sides are constant over [t, t + h) (x, x_d, dx_d sampled at t and
      * held, as is the control they produce), so h times the right-hand side is the exact
      * integral; with a constant right-hand side the projected ODE's exact solution is the
      * clamp of that to the bounds. */
     rz = smp->r1 * smp->z1;
     da = bounded(h * prm->GammaA * rz * smp->x);
-    dzeta = bounded(-h * prm->etaZeta * rz * smp->ud1);
+    dzeta = bounded(-h * ppc_eta_zeta(prm, smp) * rz * smp->ud1);
     dD = bounded(h * prm->etaD * smp->r1 * fabs(smp->z1));
+    if (saturated) {
+        /* conditional integration: the command is cut at the limit, so the error the
+         * laws see is not the law's; integrating it would wind the estimates up */
+        da = dzeta = dD = 0.0;
+    }
     st->aHat = bounded(st->aHat + da);
-    st->zetaHat = clamp(st->zetaHat + dzeta, prm->zetaMin, prm->zetaMax);
+    st->zetaHat = clamp(smp->zetaHat + dzeta, prm->zetaMin, smp->zetaCap);
     st->DHat = clamp(st->DHat + dD, 0.0, prm->DMax);
-    return 0;
 }

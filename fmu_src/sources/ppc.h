@@ -2,14 +2,24 @@
  * sampled-data controller: evaluate the law at a sample time, then integrate the three
  * adaptation laws over the communication step.
  *
- *   e1 = x - x_d,  rho(t) = (rho0 - rhoInf) e^{-lambda t} + rhoInf,  s = e1 / rho
+ *   e1 = x - x_d,  rho(t) = (rho0 - rhoInf) e^{-lambda (t - tReset)} + rhoInf,  s = e1 / rho
  *   z1 = 1/2 ln((s - Mlow) / (Mup - s))
  *   r1 = 1/(2 rho) [1/(s - Mlow) + 1/(Mup - s)]
  *   u_d1 = -k1 z1 / r1 + dx_d + e1 rho'/rho - aHat x - DHat sat(z1 / satWidth)
  *   u_d  = zetaHat u_d1
  *   aHat'    =  GammaA  r1 z1 x
- *   zetaHat' = -etaZeta r1 z1 u_d1,  projected into [zetaMin, zetaMax]
+ *   zetaHat' = -eta r1 z1 u_d1,      projected into [zetaMin, min(zetaMax, zetaCap(h))],
+ *              eta = min(etaZeta, k1^2 rho^2 zetaHat / (c u_d1)^2)
  *   DHat'    =  etaD    r1 |z1|,     projected into [0, DMax]
+ *
+ * Time scale (docs/timescale.md): the parameters a user sets are those of the paper's time
+ * scale PPC_TAU_REF; ppc_scale turns them into the effective ones for the model time
+ * constant tauModel. zetaCap(h) bounds the loop gain so that the sampled loop has no
+ * oscillating pole (no period-2 limit cycle) at step h.
+ *
+ * Funnel exit: the performance function is re-initialised from the current error
+ * (ppc_reinit) and the law continues. Saturation of the inverse: the adaptation that would
+ * wind up is held (ppc_adapt's saturated argument).
  *
  * Plain data, no pointers, no allocation, no globals: the structs sit inside the FMU
  * instance and are serialised with it. Every function returns finite numbers for finite
@@ -24,11 +34,20 @@
  * the funnel boundary (z1 would be unbounded there). */
 #define ASPI_PPC_EDGE 1e-3
 
+/* Where a re-initialised funnel puts the error: s = ASPI_PPC_RESET_POSITION Mup (or Mlow
+ * for a negative error), i.e. rho0 = |e1| / (ASPI_PPC_RESET_POSITION |M|). */
+#define ASPI_PPC_RESET_POSITION 0.5
+
 /* Magnitude bound applied to u_d1, u_d and aHat so that no output can overflow
  * whatever the (finite) input. Far beyond any physical value (um, um/s). */
 #define ASPI_PPC_LIMIT 1e12
 
+/* The paper's time scale (s): the gain parameters are given for a model time constant
+ * of this value (docs/timescale.md). */
+#define ASPI_PPC_TAU_REF 0.1
+
 typedef struct {
+    double tauModel;  /* time constant the gains are scaled to (s), > 0 */
     double k1;        /* feedback gain, >= 0 */
     double etaZeta;   /* adaptation gain of zetaHat, >= 0 */
     double GammaA;    /* adaptation gain of aHat, >= 0 */
@@ -51,8 +70,11 @@ typedef struct {
 
 typedef struct {
     double aHat, zetaHat, DHat;  /* the estimates at the current time */
-    int inFunnel;                /* 1 until the error first reaches the funnel boundary */
-    int warned;                  /* 1 once the funnel exit has been reported */
+    double rho0, tReset;         /* performance function: starts at rho0 at time tReset */
+    int funnelResets;            /* re-initialisations of the performance function */
+    int saturated;               /* 1 while a saturation episode lasts */
+    int saturations;             /* saturation episodes begun */
+    int stepChecked;             /* 1 once the first step's h has been checked */
 } PpcState;
 
 /* The law evaluated at one sample; ppc_evaluate fills it, ppc_adapt consumes it. */
@@ -64,6 +86,7 @@ typedef struct {
     double z1, r1;
     double ud1, ud;              /* u_d1 and u_d = zetaHat u_d1 */
     double aHat, zetaHat, DHat;  /* the estimates used */
+    double zetaCap;              /* upper bound of zetaHat at this step's h */
     double x;                    /* the measured x used */
     int clipped;                 /* 1: s was at or beyond the funnel edge and was clipped */
 } PpcSample;
@@ -72,26 +95,60 @@ typedef struct {
  * name of the offending field, e.g. "rhoInf = 0: must be > 0". */
 int ppc_params_check(const PpcParams *prm, char *msg, size_t msg_size);
 
-/* Estimates to (a0, zeta0, D0), inFunnel = 1, warned = 0. */
+/* 0 when st is a state the law can reach with the (effective, valid) parameters prm:
+ * estimates within their bounds, rho0 >= rhoInf, counters >= 0, flags 0 or 1; otherwise
+ * non-zero and msg begins with the offending field's name (for a loaded FMU state). */
+int ppc_state_check(const PpcParams *prm, const PpcState *st, char *msg, size_t msg_size);
+
+/* The effective parameters for prm->tauModel (docs/timescale.md): with
+ * S = ASPI_PPC_TAU_REF / tauModel, k1 S, GammaA S^2, etaD S^2, etaZeta / S^2, DMax S,
+ * D0 S, a0 S, zeta0 / S, zetaMin / S, zetaMax / S; the funnel and the limits unchanged.
+ * A valid prm gives a valid result. */
+void ppc_scale(const PpcParams *prm, PpcParams *eff);
+
+/* Largest loop gain per unit zetaHat of the linearised law (1/s^2... see
+ * docs/timescale.md): K = k1 + max over rho in [rhoInf, rho0] of
+ * (lambda (rho - rhoInf) + DMax c / satWidth) / rho, c = dz1/ds at s = 0. */
+double ppc_loop_gain(const PpcParams *eff);
+
+/* Upper bound of zetaHat for a step h: the loop gain zetaHat K stays at or below
+ * 1 / (e^{h/tauModel} - 1), where the delay-free sampled loop's pole reaches 0; +inf
+ * for h = 0. */
+double ppc_zeta_cap(const PpcParams *eff, double h);
+
+/* The largest step of the documented range (s): with zetaHat = zeta0 the delay-free loop
+ * has no oscillating pole (delayed = 0), or the loop with one sample of delay is stable
+ * with a damping margin (delayed = 1); see docs/timescale.md. */
+double ppc_step_limit(const PpcParams *eff, int delayed);
+
+/* Estimates to (a0, zeta0, D0), the performance function to (rho0, t = 0), counters 0. */
 void ppc_reset(const PpcParams *prm, PpcState *st);
 
-/* rho(t) for t >= 0 (t < 0 is treated as 0); writes rho'(t) into *drho if non-NULL. */
-double ppc_rho(const PpcParams *prm, double t, double *drho);
+/* rho at time t >= 0 (since the start of the run) of the current performance function
+ * (t < tReset is treated as tReset); writes rho'(t) into *drho if non-NULL. */
+double ppc_rho(const PpcParams *prm, const PpcState *st, double t, double *drho);
 
 /* Evaluates the law at time t (since the start of the run) with the measured x and the
- * reference x_d, dx_d. Does not change the state. */
-void ppc_evaluate(const PpcParams *prm, const PpcState *st, double t, double x, double xd,
-                  double dxd, PpcSample *out);
+ * reference x_d, dx_d, for a step h (h = 0: no step bound). Does not change the state. */
+void ppc_evaluate(const PpcParams *prm, const PpcState *st, double t, double h, double x,
+                  double xd, double dxd, PpcSample *out);
+
+/* Re-initialises the performance function at time t so that the error e1 lies at
+ * ASPI_PPC_RESET_POSITION of the funnel's half-width: rho0 = max(rhoInf,
+ * |e1| / (ASPI_PPC_RESET_POSITION |M|)), tReset = t; counts the reset. */
+void ppc_reinit(const PpcParams *prm, PpcState *st, double t, double e1);
+
+/* The adaptation gain of zetaHat used at this sample: etaZeta, or less where the loop of
+ * e1 and zetaHat would ring (its natural frequency above k1; docs/timescale.md). */
+double ppc_eta_zeta(const PpcParams *prm, const PpcSample *smp);
 
 /* Advances the estimates over a step of length h >= 0 from the sample: the right-hand
  * sides are held over the step (sampled data, zero-order hold), so the update is their
  * exact integral, followed by the projection (the exact solution of the projected ODE
  * with a constant right-hand side). A clipped sample leaves the estimates unchanged.
- * Latches inFunnel = 0 when the sample was clipped. Returns 1 exactly once per run: on
- * the first clipped sample (the caller logs the warning), else 0. */
-int ppc_adapt(const PpcParams *prm, PpcState *st, const PpcSample *smp, double h);
-
-/* Latches the funnel exit without adapting (compensator-only mode's monitoring). */
-void ppc_monitor(PpcState *st, const PpcSample *smp);
+ * saturated: the command was cut at vMin or vMax; the laws of zetaHat and DHat are then
+ * held where they would grow the command further into the limit (anti-windup). */
+void ppc_adapt(const PpcParams *prm, PpcState *st, const PpcSample *smp, double h,
+               int saturated);
 
 #endif
