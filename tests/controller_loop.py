@@ -27,8 +27,10 @@ def _port(inst, names, ctype=ctypes.c_double):
     return vr, (ctype * len(names))()
 
 
-def run_loop(unzipped, h, T, xd, dxd, ctrl=None, act=None, jacobi=False):
-    """unzipped: model id -> extracted folder. xd, dxd: vectorised callables of t."""
+def run_loop(unzipped, h, T, xd, dxd, ctrl=None, act=None, jacobi=False, save_at=None, resume=None):
+    """unzipped: model id -> extracted folder. xd, dxd: vectorised callables of t.
+    save_at: step index at which both FMU states are serialized (out["saved"]); resume: such
+    a saved dict, loaded into the fresh instances, which then continue from its step."""
     c = Slave(unzipped[CTRL], name=CTRL, logging_on=True, unzipdir=unzipped[CTRL])
     a = Slave(unzipped[ACT], name=ACT, logging_on=True, unzipdir=unzipped[ACT])
     try:
@@ -40,6 +42,12 @@ def run_loop(unzipped, h, T, xd, dxd, ctrl=None, act=None, jacobi=False):
         dxd_k = np.broadcast_to(dxd(t), (n,)).astype(float).tolist()
         c.init(**dict(ctrl or {}, x=x, xd=xd_k[0], dxd=dxd_k[0]))
         v_prev = c.get("v")
+        k0 = 0
+        if resume is not None:
+            c.fmu.setFMUstate(c.fmu.deSerializeFMUstate(resume["ctrl"]))
+            a.fmu.setFMUstate(a.fmu.deSerializeFMUstate(resume["act"]))
+            k0, x, v_prev = resume["k"], a.get("x"), resume["v_prev"]
+        saved = None
         fc, fa = c.fmu._functions, a.fmu._functions
         cc, ac = c.c, a.c
         set_c, step_c, get_c, getb_c = fc["fmi2SetReal"], fc["fmi2DoStep"], fc["fmi2GetReal"], fc["fmi2GetBoolean"]
@@ -54,7 +62,11 @@ def run_loop(unzipped, h, T, xd, dxd, ctrl=None, act=None, jacobi=False):
         recb = np.empty((n, nb), dtype=bool)
         rec_x = np.empty(n)
         statuses = []
-        for k in range(n):
+        for k in range(k0, n):
+            if k == save_at:
+                saved = {"k": k, "v_prev": v_prev,
+                         "ctrl": c.fmu.serializeFMUstate(c.fmu.getFMUstate()),
+                         "act": a.fmu.serializeFMUstate(a.fmu.getFMUstate())}
             tk = k * h
             rec_x[k] = x
             cin[0], cin[1], cin[2] = x, xd_k[k], dxd_k[k]
@@ -83,6 +95,7 @@ def run_loop(unzipped, h, T, xd, dxd, ctrl=None, act=None, jacobi=False):
         out.update({name: rec[:, j] for j, name in enumerate(REALS)})
         out.update({name: recb[:, j] for j, name in enumerate(BOOLS)})
         out["funnelResets"] = c.get("funnelResets")
+        out["saved"] = saved
         out["statuses"] = statuses
         out["messages"] = list(c.messages)
         out["warnings"] = [m for s, _cat, m in c.messages if s == 1]

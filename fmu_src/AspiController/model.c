@@ -1,7 +1,7 @@
 /* model.c of the AspiController FMU: the exact inverse compensator v = Pi^-1[u_d] of the
- * estimated ASPI model (docs/model.md §4) and the prescribed performance adaptive
- * law (section 8, ppc.h) with its gains scaled to tauModel (docs/timescale.md), behind the
- * glue's model interface (model.h).
+ * estimated ASPI model (docs/model.md §4) and the prescribed performance adaptive law
+ * (docs/model.md §8, ppc.h) with its gains scaled to tauModel (docs/timescale.md), behind
+ * the glue's model interface (model.h).
  *
  * Timing (sampled data): doStep(t, h) reads the inputs x, xd, dxd as samples at t,
  * computes u_d and v = Pi^-1[u_d] for the step [t, t + h), exposes them as outputs after
@@ -89,7 +89,8 @@ static const ModelVariable variables[] = {
                    "false at a sample at which the error had reached or left the funnel (mode 1: "
                    "the funnel was then re-initialised)"),
     BOOLEAN_OUTPUT("saturated", saturated, 1, 0.0,
-                   "true while the command is held at vMin or vMax (a saturation episode)"),
+                   "true in a saturation episode: from a sample cut at vMin or vMax until the command has "
+                   "stayed inside for tauModel"),
     INTEGER_OUTPUT("funnelResets", funnelResets, 11,
                    "re-initialisations of the performance function after a funnel exit"),
     INTEGER_OUTPUT("inverseEvaluations", inverseEvaluations, 10,
@@ -179,7 +180,7 @@ static void sample(ControllerData *d, double t, double h, int advance, char *msg
         note(msg, msg_size, "inFunnel: at t = %g the tracking error e = %g reached or left the "
              "funnel (%g, %g); the performance function is re-initialised from the error",
              t, smp.e1, smp.funnelLow, smp.funnelUp);
-        ppc_reinit(&d->eff, &d->st, tl, smp.e1);
+        ppc_reinit(&d->eff, &d->st, tl, smp.e1, smp.zetaCap);
         ppc_evaluate(&d->eff, &d->st, tl, h, d->x, d->xd, d->dxd, &smp);
     }
     d->ud = d->mode == 1 ? smp.ud : d->xd;
@@ -202,13 +203,20 @@ static void sample(ControllerData *d, double t, double h, int advance, char *msg
     d->DHat = smp.DHat;
     d->inFunnel = !exited;
     if (advance) {
-        if (cut && !d->st.saturated) {
-            note(msg, msg_size, "saturated: at t = %g the command u_d = %g um is out of reach; v is "
-                 "held at the limit %g A (%g um short); the adaptation is held while saturated",
-                 t, d->ud, d->v, inv.residual);
-            d->st.saturations++;
+        /* an episode: cut samples less than tauModel apart (the loop's time scale), so
+         * that a command grazing the limit is one episode and one warning */
+        if (cut) {
+            if (!d->st.saturated) {
+                note(msg, msg_size, "saturated: at t = %g the command u_d = %g um is out of "
+                     "reach; v is held at the limit %g A (%g um short); the adaptation is held "
+                     "while the command is cut", t, d->ud, d->v, inv.residual);
+                d->st.saturations++;
+            }
+            d->st.saturated = 1;
+            d->st.lastCut = tl;
+        } else if (d->st.saturated && tl - d->st.lastCut >= d->eff.tauModel) {
+            d->st.saturated = 0;
         }
-        d->st.saturated = cut;
         if (d->mode == 1)
             ppc_adapt(&d->eff, &d->st, &smp, h, cut);
     }

@@ -77,6 +77,8 @@ int ppc_state_check(const PpcParams *prm, const PpcState *st, char *msg, size_t 
         FAIL("rho: re-initialisation time %g must be finite and >= 0", st->tReset);
     if (st->funnelResets < 0)
         FAIL("funnelResets = %d: must be >= 0", st->funnelResets);
+    if (!(st->lastCut >= 0.0 && isfinite(st->lastCut)))
+        FAIL("saturated: time of the last cut %g must be finite and >= 0", st->lastCut);
     if (st->saturations < 0)
         FAIL("saturated: episode count %d must be >= 0", st->saturations);
     if ((st->saturated != 0 && st->saturated != 1) || (st->stepChecked != 0 && st->stepChecked != 1))
@@ -154,6 +156,7 @@ void ppc_reset(const PpcParams *prm, PpcState *st)
     st->rho0 = prm->rho0;
     st->tReset = 0.0;
     st->funnelResets = 0;
+    st->lastCut = 0.0;
     st->saturated = 0;
     st->saturations = 0;
     st->stepChecked = 0;
@@ -234,8 +237,14 @@ void ppc_evaluate(const PpcParams *prm, const PpcState *st, double t, double h, 
     out->x = x;
 }
 
-void ppc_reinit(const PpcParams *prm, PpcState *st, double t, double e1)
+void ppc_reinit(const PpcParams *prm, PpcState *st, double t, double e1, double zetaCap)
 {
+    /* the adapted estimates to the pair of unit static gain at zetaHat's upper bound (an
+     * estimate whose adaptation is switched off keeps its value) */
+    if (prm->etaZeta > 0.0)
+        st->zetaHat = zetaCap;
+    if (prm->GammaA > 0.0)
+        st->aHat = -1.0 / st->zetaHat;
     double side = e1 >= 0.0 ? prm->Mup : -prm->Mlow;
     double rho0 = bounded(fabs(e1) / (ASPI_PPC_RESET_POSITION * side));
     st->rho0 = rho0 > prm->rhoInf ? rho0 : prm->rhoInf;
@@ -248,12 +257,14 @@ double ppc_eta_zeta(const PpcParams *prm, const PpcSample *smp)
 {
     /* Linearised at s = 0 with u_d1 slowly varying, e1 and the estimate's error zeta~
      * form  e1' = -k1 e1 + b_p zeta~ u_d1,  zeta~' = -eta (c/rho)^2 u_d1 e1: natural
-     * frequency w^2 = eta b_p (c u_d1 / rho)^2, damping k1 / (2 w). Keeping w <= k1 (damping
-     * >= 1/2) bounds eta by k1^2 rho^2 / (b_p c^2 u_d1^2), with b_p = 1 / zetaHat. */
+     * frequency w^2 = eta b_p (c u_d1 / rho)^2, damping k1 / (2 w). Keeping
+     * w <= ASPI_PPC_ZETA_LOOP k1 bounds eta by (ASPI_PPC_ZETA_LOOP k1 rho)^2 / (b_p c^2 u_d1^2),
+     * with b_p = 1 / zetaHat. */
     double c = centre_slope(prm), q = c * smp->ud1, bound;
     if (!(prm->k1 > 0.0) || q == 0.0)
         return prm->etaZeta;
-    bound = prm->k1 * prm->k1 * smp->rho * smp->rho * smp->zetaHat / (q * q);
+    bound = ASPI_PPC_ZETA_LOOP * ASPI_PPC_ZETA_LOOP * prm->k1 * prm->k1 * smp->rho * smp->rho *
+            smp->zetaHat / (q * q);
     return bound < prm->etaZeta ? bound : prm->etaZeta;
 }
 

@@ -9,7 +9,7 @@
  *   u_d  = zetaHat u_d1
  *   aHat'    =  GammaA  r1 z1 x
  *   zetaHat' = -eta r1 z1 u_d1,      projected into [zetaMin, min(zetaMax, zetaCap(h))],
- *              eta = min(etaZeta, k1^2 rho^2 zetaHat / (c u_d1)^2)
+ *              eta = min(etaZeta, (2 k1 rho)^2 zetaHat / (c u_d1)^2)
  *   DHat'    =  etaD    r1 |z1|,     projected into [0, DMax]
  *
  * Time scale (docs/timescale.md): the parameters a user sets are those of the paper's time
@@ -42,6 +42,10 @@
  * whatever the (finite) input. Far beyond any physical value (um, um/s). */
 #define ASPI_PPC_LIMIT 1e12
 
+/* The natural frequency of the loop of e1 and zetaHat is kept at or below this many times
+ * k1 (ppc_eta_zeta; damping >= 1 / (2 ASPI_PPC_ZETA_LOOP)). */
+#define ASPI_PPC_ZETA_LOOP 2.0
+
 /* The paper's time scale (s): the gain parameters are given for a model time constant
  * of this value (docs/timescale.md). */
 #define ASPI_PPC_TAU_REF 0.1
@@ -72,6 +76,7 @@ typedef struct {
     double aHat, zetaHat, DHat;  /* the estimates at the current time */
     double rho0, tReset;         /* performance function: starts at rho0 at time tReset */
     int funnelResets;            /* re-initialisations of the performance function */
+    double lastCut;              /* time of the last sample cut at vMin or vMax */
     int saturated;               /* 1 while a saturation episode lasts */
     int saturations;             /* saturation episodes begun */
     int stepChecked;             /* 1 once the first step's h has been checked */
@@ -135,11 +140,13 @@ void ppc_evaluate(const PpcParams *prm, const PpcState *st, double t, double h, 
 
 /* Re-initialises the performance function at time t so that the error e1 lies at
  * ASPI_PPC_RESET_POSITION of the funnel's half-width: rho0 = max(rhoInf,
- * |e1| / (ASPI_PPC_RESET_POSITION |M|)), tReset = t; counts the reset. */
-void ppc_reinit(const PpcParams *prm, PpcState *st, double t, double e1);
+ * |e1| / (ASPI_PPC_RESET_POSITION |M|)), tReset = t; sets the estimates to the pair of unit
+ * static gain zetaHat = zetaCap (zetaHat's upper bound at this step), aHat = -1/zetaHat
+ * (each only when its adaptation gain is > 0); counts the reset. */
+void ppc_reinit(const PpcParams *prm, PpcState *st, double t, double e1, double zetaCap);
 
 /* The adaptation gain of zetaHat used at this sample: etaZeta, or less where the loop of
- * e1 and zetaHat would ring (its natural frequency above k1; docs/timescale.md). */
+ * e1 and zetaHat would ring (its natural frequency above ASPI_PPC_ZETA_LOOP k1; docs/timescale.md). */
 double ppc_eta_zeta(const PpcParams *prm, const PpcSample *smp);
 
 /* Advances the estimates over a step of length h >= 0 from the sample: the right-hand
