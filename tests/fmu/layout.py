@@ -35,7 +35,7 @@ class ActuatorData(ctypes.Structure):
                 ("zoh", FirstOrderStep)]
 
 
-PPC_FIELDS = ["k1", "etaZeta", "GammaA", "etaD", "rho0", "rhoInf", "lambda", "Mlow", "Mup", "zeta0", "a0", "D0",
+PPC_FIELDS = ["tauModel", "k1", "etaZeta", "GammaA", "etaD", "rho0", "rhoInf", "lambda", "Mlow", "Mup", "zeta0", "a0", "D0",
               "zetaMin", "zetaMax", "DMax", "satWidth", "vMin", "vMax"]
 
 
@@ -44,16 +44,18 @@ class PpcParams(ctypes.Structure):
 
 
 class PpcState(ctypes.Structure):
-    _fields_ = [("aHat", c_double), ("zetaHat", c_double), ("DHat", c_double), ("inFunnel", c_int),
-                ("warned", c_int)]
+    _fields_ = [("aHat", c_double), ("zetaHat", c_double), ("DHat", c_double), ("rho0", c_double),
+                ("tReset", c_double), ("funnelResets", c_int), ("lastCut", c_double), ("saturated", c_int),
+                ("saturations", c_int), ("stepChecked", c_int)]
 
 
 class ControllerData(ctypes.Structure):
     _fields_ = [("est", AspiParams), ("ppc", PpcParams), ("mode", c_int)] + \
         [(n, c_double) for n in ("x", "xd", "dxd", "v", "ud", "e", "rho", "funnelLow", "funnelUp", "z1",
-                                 "zetaHat", "aHat", "DHat", "inverseResidual")] + \
-        [("inFunnel", c_int), ("inverseEvaluations", c_int), ("mem", AspiMemory), ("st", PpcState),
-         ("t0", c_double)]
+                                 "zetaHat", "aHat", "DHat", "inverseResidual", "zetaCap", "stepLimit",
+                                 "stepLimitDelayed")] + \
+        [("inFunnel", c_int), ("saturated", c_int), ("funnelResets", c_int), ("inverseEvaluations", c_int),
+         ("eff", PpcParams), ("mem", AspiMemory), ("st", PpcState), ("t0", c_double)]
 
 
 MIRRORS = {"AspiActuator": (ActuatorData, "prm"), "AspiController": (ControllerData, "est")}
@@ -88,6 +90,8 @@ def field_path(model_id, name):
         return f"{params}.{name}"
     if model_id == "AspiController" and name in PPC_FIELDS:
         return f"ppc.{name}"
+    if model_id == "AspiController" and name.endswith("Eff") and name[:-3] in PPC_FIELDS:
+        return f"eff.{name[:-3]}"  # the effective value of a scaled parameter
     return name
 
 
