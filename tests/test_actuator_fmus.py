@@ -84,14 +84,15 @@ def _unzip(path):
 def test_built_fmus_default_to_the_parameter_file(built):
     scale, params, fmus = built
     expected_model = start_values(params.aspi)
-    guids = set()
+    guids, steps = set(), set()
     for model_id, path in fmus.items():
         md, starts = _starts(path)
         guids.add(md.guid)
         assert md.guid not in PAPER.guids.values()
         for name, value in expected_model.items():
             assert float(starts[name]) == value, (model_id, name)
-        assert float(md.defaultExperiment.stepSize) == params.default_step()
+        assert float(md.defaultExperiment.stepSize) <= params.default_step()
+        steps.add(float(md.defaultExperiment.stepSize))
         # the binary's own defaults (nothing set) are the modelDescription's start values
         values = _instance_values(path, md)
         for name, start in starts.items():
@@ -99,13 +100,12 @@ def test_built_fmus_default_to_the_parameter_file(built):
                 else values[name] == float(start), (model_id, name)
         doc = zipfile.ZipFile(path).read("documentation/index.html").decode()
         assert "Parameter set" in doc and f"{params.tau!r}" in doc
-    assert len(guids) == 2
+    assert len(guids) == 2 and len(steps) == 1
     _, act = _starts(fmus["AspiActuator"])
     assert float(act["tau"]) == params.tau
     _, ctrl = _starts(fmus["AspiController"])
     assert (float(ctrl["vMin"]), float(ctrl["vMax"])) == params.current_limits()
-    if "tauModel" in ctrl:
-        assert float(ctrl["tauModel"]) == params.tau
+    assert float(ctrl["tauModel"]) == params.tau
     lo, hi = params.current_limits()
     assert params.current_range[0] <= lo < hi <= params.current_range[1]
 
@@ -136,7 +136,8 @@ def test_built_controller_holds_the_funnel_around_the_nontwin_actuator(built, fm
     res, track = run_loop(loop_fmus, {}, plant, Sine(5.0, 1.0), stop, step)
     inside = np.all((track["e"] > track["funnelLow"]) & (track["e"] < track["funnelUp"]))
     assert inside and np.all(track["inFunnel"])
-    if "controller.funnelResets" in res.dtype.names:
-        assert res["controller.funnelResets"][-1] == 0
+    assert res["controller.funnelResets"][-1] == 0
+    # the DefaultExperiment step lies inside the controller's derived h/tau limits
+    assert step <= res["controller.stepLimitDelayed"][-1] <= res["controller.stepLimit"][-1]
     late = track["time"] >= stop - 5.0 - 0.5 * step
     assert np.max(np.abs(track["e"][late])) <= 0.2

@@ -38,7 +38,7 @@ def test_identify_prints_and_writes_the_parameter_file(params_file, capsys):
     assert main(["identify", str(DATA), "--out", str(params_file.with_name("again.json"))]) == 0
     text = capsys.readouterr().out
     assert f"tau = {params.tau:.6g} s" in text and "current range" in text
-    assert f"step {params.default_step():g} s" in text
+    assert f"step <= {params.default_step():g} s" in text
 
 
 def test_build_prints_guids_and_defaults(params_file, built_dir, capsys):
@@ -47,7 +47,8 @@ def test_build_prints_guids_and_defaults(params_file, built_dir, capsys):
     lines = capsys.readouterr().out.splitlines()
     assert len(lines) == 2 and all("GUID {" in line for line in lines)
     assert f"tau = {params.tau:.6g}" in lines[0]
-    assert f"default step {params.default_step():g} s" in lines[1]
+    step = float(read_model_description(str(built_dir / "AspiController.fmu")).defaultExperiment.stepSize)
+    assert f"default step {step:g} s" in lines[0] and f"default step {step:g} s" in lines[1]
 
 
 def test_build_refuses_a_bad_parameter_file_naming_the_field(tmp_path, params_file, capsys):
@@ -64,15 +65,10 @@ def test_simulate_built_fmus_as_they_are(built_dir, params_file, tmp_path, capsy
     out = tmp_path / "sim.csv"
     assert main(["simulate", "--fmus", str(built_dir), "--stop-time", "0.2",
                  "--out", str(out)]) == 0
-    step = params.default_step()
+    step = float(read_model_description(str(built_dir / "AspiController.fmu")).defaultExperiment.stepSize)
+    assert step <= params.default_step()
     assert f"steps of {step:g} s" in capsys.readouterr().out
     assert len(read_csv(out)) == round(0.2 / step) + 1
-
-
-def _needs_tau_model(fmu_dir):
-    md = read_model_description(str(Path(fmu_dir) / "AspiController.fmu"))
-    if "tauModel" not in {v.name for v in md.modelVariables}:
-        pytest.skip("the controller has no tauModel yet (issue 9 items 1-3)")
 
 
 def _compensation_residual(args, fmu_dir, tmp_path, capsys):
@@ -87,7 +83,6 @@ def test_params_options_set_plant_and_controller(params_file, fmu_dir, tmp_path,
     """Open loop (mode 0): u - ud vanishes only when the plant's model is the
     controller's. --params sets both sides; --plant-params or --controller-params alone
     leave the other side at the paper's actuator."""
-    _needs_tau_model(fmu_dir)
     p = str(params_file)
     both = _compensation_residual(["--params", p], fmu_dir, tmp_path, capsys)
     plant = _compensation_residual(["--plant-params", p], fmu_dir, tmp_path, capsys)
@@ -99,7 +94,6 @@ def test_params_options_set_plant_and_controller(params_file, fmu_dir, tmp_path,
 
 
 def test_simulate_preset_sets_step_and_time_scale(fmu_dir, tmp_path, capsys):
-    _needs_tau_model(fmu_dir)
     out = tmp_path / "fast.csv"
     assert main(["simulate", "--preset", "fast", "--stop-time", "0.05", "--fmu-dir", fmu_dir,
                  "--out", str(out)]) == 0

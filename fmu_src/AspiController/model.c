@@ -105,7 +105,7 @@ static const ModelVariable variables[] = {
     /* the controller (docs/model.md §8; the paper's experiment values). The gains,
      * adaptation rates, bounds and initial estimates are given at the paper's time scale
      * tauModel = 0.1 s and scaled to tauModel (docs/timescale.md; in effect: *Eff). */
-    REAL_PARAMETER("tauModel", ppc.tauModel, 618, 0.1, "s",
+    REAL_PARAMETER("tauModel", ppc.tauModel, 618, ASPI_DEFAULT_TAU, "s",
                    "time constant of the actuator the gains are scaled to (the paper's: 0.1)"),
     REAL_PARAMETER("vMin", ppc.vMin, 600, ASPI_DEFAULT_V_MIN, "A", "lower current limit of the inverse"),
     REAL_PARAMETER("vMax", ppc.vMax, 601, ASPI_DEFAULT_V_MAX, "A", "upper current limit of the inverse"),

@@ -66,7 +66,7 @@ def run(args):
         val = getattr(a, name)
         print(f"  {name} = {np.round(val, 5).tolist() if hasattr(val, 'tolist') else round(val, 5)}")
     v_min, v_max = params.current_limits()
-    print(f"  FMU defaults: step {params.default_step():g} s, vMin {v_min:.6g} A, "
+    print(f"  FMU defaults: step <= {params.default_step():g} s, vMin {v_min:.6g} A, "
           f"vMax {v_max:.6g} A")
     for note in params.fit["warnings"]:
         print(f"  warning: {note}")

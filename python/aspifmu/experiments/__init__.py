@@ -16,11 +16,11 @@ identified parameters become the controller's model in the "identified" variants
 
 from .result import Claim, ExperimentResult, Figure, Kind, Run, Table
 from . import (identification, pi_versus_aspi, loops, compensation, closed_loop, comparison,
-               timescale_sweep)
+               timescale_sweep, time_scales)
 
 __all__ = ["run_all", "EXPERIMENTS", "ASSUMPTIONS", "Claim", "ExperimentResult", "Figure",
            "Kind", "Run", "Table", "identification", "pi_versus_aspi", "loops", "compensation",
-           "closed_loop", "comparison", "timescale_sweep"]
+           "closed_loop", "comparison", "timescale_sweep", "time_scales"]
 
 # what this reproduction assumes where the paper is silent (stated at the top of the report)
 ASSUMPTIONS = (
@@ -39,7 +39,8 @@ ASSUMPTIONS = (
 )
 
 # the experiments after the identification, in report order (each takes identification=)
-EXPERIMENTS = (pi_versus_aspi, loops, compensation, closed_loop, comparison, timescale_sweep)
+EXPERIMENTS = (pi_versus_aspi, loops, compensation, closed_loop, time_scales, comparison,
+               timescale_sweep)
 
 
 def run_all(fmus, progress=None):

@@ -11,10 +11,12 @@ same actuator, and no importer has to set a start value:
 * AspiActuator: the identified ASPI model and tau (its digital twin);
 * AspiController: the same model, tauModel = tau and the current limits
   ``params.current_limits()``;
-* both: DefaultExperiment step ``params.default_step()``, GUIDs of their own.
+* both: DefaultExperiment step ``params.default_step()``, or less to lie inside the
+  controller's derived step limits (build_actuator_fmus), GUIDs of their own.
 """
 from __future__ import annotations
 
+import dataclasses
 import html
 import os
 import shutil
@@ -22,7 +24,7 @@ import tempfile
 from pathlib import Path
 from typing import Dict
 
-from ..paramfile import ActuatorParameters
+from ..paramfile import ActuatorParameters, nice_step
 from .builder import build_fmu
 from .defaults import HEADER_NAME, PAPER, FmuDefaults, defaults_header, guid_for
 from .sources import fmu_src_dir, model_ids
@@ -59,18 +61,55 @@ inside the model's monotone range); default step {d.step!r} s.{tau_note}</p>
 """
 
 
+def _controller_step_limit(fmu_path: Path) -> "float | None":
+    """The smaller of the controller's derived step limits (its outputs stepLimit, without
+    a sample of delay, and stepLimitDelayed, with one; docs/timescale.md) for its own
+    defaults, read after initialisation with no start value set; None if it has none."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+
+    md = read_model_description(str(fmu_path))
+    refs = {v.name: v.valueReference for v in md.modelVariables}
+    if "stepLimit" not in refs or "stepLimitDelayed" not in refs:
+        return None
+    unzipped = extract(str(fmu_path))
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipped,
+                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="limit")
+    try:
+        fmu.instantiate()
+        fmu.setupExperiment(startTime=0.0)
+        fmu.enterInitializationMode()
+        fmu.exitInitializationMode()
+        return float(min(fmu.getReal([refs["stepLimit"], refs["stepLimitDelayed"]])))
+    finally:
+        fmu.freeInstance()
+        shutil.rmtree(unzipped, ignore_errors=True)
+
+
 def build_actuator_fmus(params: ActuatorParameters, out_dir: "str | os.PathLike"
                         ) -> Dict[str, Path]:
     """Build AspiActuator.fmu and AspiController.fmu into ``out_dir`` with the defaults of
-    ``params`` (module docstring). Returns {model id: path}."""
+    ``params`` (module docstring). Returns {model id: path}.
+
+    The DefaultExperiment step is params.default_step() (tau / 20, rounded down to 1, 2 or
+    5 times a power of ten), lowered to the same rounding of the controller's derived
+    step limit when that is smaller: a first build of the controller reports the limit for
+    exactly these defaults."""
     d = fmu_defaults(params)
     src = fmu_src_dir()
-    section = _parameter_section(params, d)
     with tempfile.TemporaryDirectory(prefix="aspifmu-params-") as tmp:
         staged = Path(tmp) / "fmu_src"
         shutil.copytree(src, staged, ignore=shutil.ignore_patterns("*.o", "*.so", "*.fmu",
                                                                    "__pycache__"))
-        (staged / "sources" / HEADER_NAME).write_text(defaults_header(d), encoding="utf-8")
+        header = staged / "sources" / HEADER_NAME
+        header.write_text(defaults_header(d), encoding="utf-8")
+        probe = build_fmu("AspiController", Path(tmp) / "probe", force=True,
+                          update_sources=False, src=staged)
+        limit = _controller_step_limit(probe)
+        if limit is not None and limit < d.step:
+            d = dataclasses.replace(d, step=nice_step(limit))
+            header.write_text(defaults_header(d), encoding="utf-8")
+        section = _parameter_section(params, d)
         ids = [m for m in model_ids(staged) if m in PAPER.guids]  # the two the header serves
         for model_id in ids:
             fragment = staged / model_id / "documentation.html"
