@@ -16,7 +16,8 @@ x - G_tau[x_d], the reference passed through the plant's own first-order dynamic
 every compensator shares would otherwise drown the differences). Errors are taken after
 the first period (the virgin curve and the filter's start).
 
-Closed loop (mode 1, the paper's gains and funnel, x_d = A sin t): each compensator
+Closed loop (mode 1, the paper's gains scaled to the actuator's time constant by the
+controller's ``tauModel``, the paper's funnel, x_d = A sin t): each compensator
 inside the adaptive loop, and the ASPI inverse with adaptation switched off
 (etaZeta = GammaA = etaD = 0). Each row gives the error over the last 5 s (the data set's
 window), the number of
@@ -293,8 +294,7 @@ def _summary(ds, om, cm):
              if cm[c]["first_exit"] is not None]
     if exits:
         text += ("With adaptation on, the error left the funnel for: " + ", ".join(exits)
-                 + f" (the controller's gains are the paper's, chosen for τ = 0.1 s; this "
-                 f"actuator's τ is {ds.tau:g} s). ")
+                 + " (see the funnelResets column). ")
     fixed = cm["aspi_fixed"]
     text += ("With adaptation switched off the ASPI inverse alone "
              + ("keeps the funnel" if fixed["first_exit"] is None else

@@ -128,5 +128,8 @@ def nontwin_dataset(directory: Optional[Path] = None):
                       int(recorded["seed"])),
         step=uniform_sample_time(time), time=time, v=v, x=x,
         r=tuple(structure.r), c=tuple(structure.c), v_limits=(lo, hi), amplitudes=amplitudes,
-        closed_loop={"step": 1e-3, "stop_time": 15.0, "window": 5.0,
-                     "amplitude": amplitudes[0], "omega": 1.0, "x0": 0.0, "controller": {}})
+        # the controller's gains scaled to this actuator's time constant, a step of the
+        # data's sample time (tau / 10, inside the sampled loop's step limit)
+        closed_loop={"step": uniform_sample_time(time), "stop_time": 15.0, "window": 5.0,
+                     "amplitude": amplitudes[0], "omega": 1.0, "x0": 0.0,
+                     "controller": {"tauModel": tau}})
