@@ -119,8 +119,9 @@ extensions = [
         # static core first, then libm it needs (part of the C runtime on Windows)
         libraries=["aspicore"] + ([] if SYSTEM == "windows" else ["m"]),
         define_macros=[("NPY_NO_DEPRECATED_API", "NPY_1_7_API_VERSION")],
-        depends=CORE_SOURCES + [os.path.join(CORE_DIR, h + ".h")
-                                for h in ("aspi_params", "hysteresis", "inverse", "dynamics")],
+        depends=CORE_SOURCES + ["python/aspifmu/_filters.pxi"]
+        + [os.path.join(CORE_DIR, h + ".h")
+           for h in ("aspi_params", "hysteresis", "inverse", "dynamics")],
     ),
     # the co-simulation master's compiled stepping loop (calls FMU binaries by address)
     Extension(

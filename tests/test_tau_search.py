@@ -47,7 +47,7 @@ def test_slope_is_the_derivative_of_the_squared_residual():
     def squared_residual(s):
         from aspifmu.tau_search import gram_nnls
         M = fit.fill(s)
-        y, _ = gram_nnls(M, fit.free)
+        y, _ = gram_nnls(M.T @ M, fit.free)
         r = M @ np.append(y, -1.0)
         return float(r @ r)
     for s in (math.log(0.05), math.log(0.3)):   # away from the minimum: a clear slope
@@ -71,3 +71,50 @@ def test_identify_runs_blas_on_one_thread(monkeypatch):
     prm, v, x = data()
     identify(v[:5000], x[:5000], prm.r, prm.c, dt=DT)
     assert seen and all(threads <= {1} for threads in seen)
+
+
+def formed_columns(h, tau, U, x):
+    """Z = [G[U] | e^{-t/tau} | x] formed column by column (the two-step computation)."""
+    n = U.shape[0]
+    return np.column_stack([_core.filter_columns(h, tau, 0.0, U), _core.decay_series(h, tau, n), x])
+
+
+@pytest.mark.parametrize("n, h, tau", [(5000, 1e-4, 0.1), (2 * 2048 + 17, 1e-3, 0.05),
+                                       (3000, 1e-3, 2e-3)])   # the last: e^{-t/tau} underflows
+@pytest.mark.parametrize("order", ["F", "C"])
+def test_filter_gram_equals_the_gram_of_the_formed_columns(n, h, tau, order):
+    prm, v, x = data()
+    U = np.asarray(_core.regressors(prm.core(), v[:n]), order=order)
+    Z = formed_columns(h, tau, U, x[:n])
+    W = _core.filter_gram(h, tau, U, x[:n])
+    assert W.shape == (U.shape[1] + 2,) * 2
+    np.testing.assert_array_equal(W, W.T)
+    np.testing.assert_allclose(W, Z.T @ Z, rtol=1e-12, atol=1e-13 * np.abs(W).max())
+
+
+def test_filter_gram_checks_its_input():
+    U = np.ones((10, 3))
+    with pytest.raises(ValueError, match="x: 9 samples"):
+        _core.filter_gram(1e-3, 0.1, U, np.ones(9))
+    with pytest.raises(ValueError, match="U: 70 columns"):
+        _core.filter_gram(1e-3, 0.1, np.ones((10, 70)), np.ones(10))
+
+
+@pytest.mark.parametrize("c", [0.0, 0.5])
+def test_filter_residual_slope_equals_the_two_filter_computation(c):
+    """r = G[U w] + c e^{-t/tau} - x and dr/ds by the previous two filter passes: dG/da is
+    the filter of (G[u] - u) / (1 - a), da/ds = a h/tau, d(a^i)/ds = i a^i h/tau."""
+    prm, v, x = data()
+    U = _core.regressors(prm.core(), v)
+    w = np.linspace(0.2, 1.4, U.shape[1])
+    h, tau = DT, 0.09
+    a, gain = _core.step_coefficients(h, tau)
+    u = U @ w
+    filtered = _core.filter_first_order(h, tau, 0.0, u)
+    decay = _core.decay_series(h, tau, u.size)
+    r = filtered + c * decay - x
+    dr = _core.filter_first_order(h, tau, 0.0, (filtered - u) / gain) * (a * h / tau)
+    dr += c * (h / tau) * np.arange(u.size) * decay
+    rr, rdr = _core.filter_residual_slope(h, tau, U, w, c, x)
+    assert rr == pytest.approx(r @ r, rel=1e-12)
+    assert rdr == pytest.approx(r @ dr, rel=1e-10)

@@ -2,7 +2,9 @@
 """Thin binding of the C core in fmu_src/sources/ (the same files the FMUs compile).
 
 Arrays in, arrays out: every loop runs here in Cython over the C functions, and every
-equation lives in the C core; nothing here computes model mathematics of its own.
+equation lives in the C core; nothing here computes model mathematics of its own, except
+the derivative of the filter step in its decay factor that the tau search needs
+(_filters.pxi, included below).
 Memories always start at 0 (the paper's initial state) unless stated otherwise.
 
 Parameters are passed as `AspiParamsStruct` objects wrapping the C struct AspiParams. One
@@ -69,6 +71,7 @@ cdef extern from "dynamics.h":
         double decay
         double gain
     FirstOrderStep first_order_coefficients(double h, double tau) nogil
+    double first_order_step(FirstOrderStep k, double x, double u) nogil
     void first_order_filter(double h, double tau, double x0, const double *u, double *y,
                             long n) nogil
 
@@ -300,48 +303,7 @@ def pi_inverse(AspiParamsStruct params):
             np.array([r_inv[i] for i in range(n)], dtype=np.float64))
 
 
-def step_coefficients(double h, double tau):
-    """(decay, gain) = (e^{-h/tau}, 1 - e^{-h/tau}) from first_order_coefficients."""
-    cdef FirstOrderStep k = first_order_coefficients(h, tau)
-    return k.decay, k.gain
-
-
-def filter_first_order(double h, double tau, double x0, u):
-    """first_order_filter of one series: y[0] = x0, y[i] = decay y[i-1] + gain u[i-1]."""
-    cdef const double[::1] uin = _vector(u, "u")
-    out = np.empty(uin.shape[0], dtype=np.float64)
-    cdef double[::1] y = out
-    if uin.shape[0] > 0:
-        with nogil:
-            first_order_filter(h, tau, x0, &uin[0], &y[0], <long>uin.shape[0])
-    return out
-
-
-def filter_columns(double h, double tau, double x0, U, out=None):
-    """first_order_filter applied to every column of U (n, k), each from y[0] = x0.
-    Returns a new (n, k) Fortran-order array, or writes into out (an F-contiguous
-    float64 (n, k) array, e.g. the first columns of a larger F-order work matrix)."""
-    cdef cnp.ndarray A = np.asfortranarray(U, dtype=np.float64)
-    if A.ndim != 2:
-        raise ValueError(f"U: expected a 2-D array, got shape {(<object>A).shape}")
-    cdef const double[::1, :] src = A
-    cdef Py_ssize_t j, n = src.shape[0], m = src.shape[1]
-    if out is None:
-        out = np.empty((n, m), dtype=np.float64, order="F")
-    elif out.shape != (n, m):
-        raise ValueError(f"out: shape {out.shape}, expected {(n, m)}")
-    cdef double[::1, :] Y = out
-    if n > 0:
-        with nogil:
-            for j in range(m):
-                first_order_filter(h, tau, x0, &src[0, j], &Y[0, j], <long>n)
-    return out
-
-
-def decay_series(double h, double tau, Py_ssize_t n):
-    """Free response of the filter from x0 = 1: y[i] = e^{-i h/tau} (first_order_filter on u = 0)."""
-    u = np.zeros(n, dtype=np.float64)
-    return filter_first_order(h, tau, 1.0, u)
+include "_filters.pxi"
 
 
 def __getattr__(name):

@@ -200,7 +200,7 @@ def _identify(v, x, r, c, dt, x0, tau_bounds, R1, p0_min, structure):
             np.asfortranarray(_core.regressors(template.core(), v[::d])[:, :n_weights]),
             x[::d], dt * d, p0_min, x0) for d in level_steps(v.size)]
         log_tau = search_log_tau(levels, np.log(bounds[0]), np.log(bounds[1]))
-        y, _ = gram_nnls(fit.fill(log_tau), fit.free)
+        y, _ = gram_nnls(fit.gram(log_tau), fit.free)
         if y is None:  # the Gram matrix is not numerically positive definite
             y, _ = _nnls_work(fit.fill(log_tau), fit.free)
         lam = y[:n_weights] + shift0

@@ -12,9 +12,10 @@ f'(s) = 2 r . (A'(s) y - b'(s)), r = A y - b: the derivative of the residual at 
 2. follows it to the full data (through one intermediate level of about
    ``LEVEL_SAMPLES`` samples for large data sets): at each level it brackets a sign
    change of f' near the previous level's minimum and finds the root with Brent's
-   method, each step one filtering of the columns, one Gram matrix (BLAS syrk) and the
-   residual formed directly as one series (so it keeps its digits however small it is)
-   with its derivative.
+   method, each step two passes over the data: the Gram matrix of M(s), filtered and
+   accumulated block by block without forming M (_core.filter_gram), and the residual
+   formed directly as one series (so it keeps its digits however small it is) with its
+   derivative (_core.filter_residual_slope).
 """
 from __future__ import annotations
 
@@ -22,7 +23,7 @@ import math
 from typing import Callable, Optional, Tuple
 
 import numpy as np
-from scipy.linalg import blas, solve_triangular
+from scipy.linalg import solve_triangular
 from scipy.optimize import brentq, minimize_scalar, nnls
 
 from . import _core
@@ -40,56 +41,63 @@ _LEVEL_XTOL = 1e-5     # root tolerance on log tau of an intermediate level
 _ROOT_XTOL = 1e-8      # root tolerance on log tau on the full data (tau to 1e-8 relative)
 
 
-def gram_nnls(M: np.ndarray, free: Optional[int] = None) -> Tuple[np.ndarray, float]:
-    """min ||A y - b|| over y >= 0 (y[free] of either sign) for M = [A | b], from the Gram
-    matrix of M (one BLAS syrk); returns (y, the residual norm as the Gram gives it, which
-    loses digits when it is tiny against |b|). None for y when the Gram matrix is not
-    numerically positive definite."""
-    k = M.shape[1] - 1
-    W = blas.dsyrk(1.0, M, trans=1, lower=0)
-    W = np.triu(W) + np.triu(W, 1).T
-    G, c, bb = W[:k, :k], W[:k, k], W[k, k]
-    scale = np.sqrt(np.diag(G))
-    zero = scale == 0.0           # a column that never moves (e.g. a threshold out of range)
-    scale[zero] = 1.0
+def gram_nnls(W: np.ndarray, free: Optional[int] = None) -> Tuple[np.ndarray, float]:
+    """min ||A y - b|| over y >= 0 (y[free] of either sign) from the Gram matrix W of
+    [A | b]; returns (y, the residual norm as the Gram gives it, which loses digits when
+    it is tiny against |b|). None for y when the Gram matrix is not numerically positive
+    definite."""
+    k = W.shape[0] - 1
+    diag = np.diag(W)[:k]
+    # a column that never moves (e.g. a threshold out of range) gets weight exactly 0
+    keep = np.flatnonzero(diag != 0.0)
+    G, c, bb = W[np.ix_(keep, keep)], W[keep, k], W[k, k]
+    scale = np.sqrt(diag[keep])
     Gs = G / np.outer(scale, scale)
-    Gs[zero, zero] = 1.0          # its weight then solves to 0 and leaves the residual alone
     try:
         L = np.linalg.cholesky(Gs)
     except np.linalg.LinAlgError:
         return None, float("nan")
     qb = solve_triangular(L, c / scale, lower=True, check_finite=False)
     R = L.T
-    if free is not None:
-        R = np.column_stack([R, -R[:, free]])
-    y, rnorm = nnls(R, qb, maxiter=50 * (R.shape[1] + 1))
-    if free is not None:
-        y[free] -= y[-1]
-        y = y[:-1]
-    return y / scale, float(np.sqrt(max(bb - qb @ qb, 0.0) + rnorm * rnorm))
+    pair = None if free is None or diag[free] == 0.0 else int(np.searchsorted(keep, free))
+    if pair is not None:
+        R = np.column_stack([R, -R[:, pair]])
+    z, rnorm = nnls(R, qb, maxiter=50 * (R.shape[1] + 1))
+    if pair is not None:
+        z[pair] -= z[-1]
+        z = z[:-1]
+    y = np.zeros(k)
+    y[keep] = z / scale
+    return y, float(np.sqrt(max(bb - qb @ qb, 0.0) + rnorm * rnorm))
 
 
 class DynamicFit:
-    """The work matrix M(s) of the tau search and its derivative in s = log tau.
+    """The work matrix M(s) of the tau search, its Gram matrix and the slope in s = log tau.
 
-    C: regressors (n, n_weights), Fortran order; x: the data; p0_min: the lower bound of
-    p0 (the target is x - p0_min G_tau[v]); x0: the initial displacement, None to
-    identify it (then one more column, e^{-t/tau}, whose weight has either sign)."""
+    C: regressors (n, n_weights); x: the data; p0_min: the lower bound of p0 (the target
+    is x - p0_min G_tau[v]); x0: the initial displacement, None to identify it (then one
+    more column, e^{-t/tau}, whose weight has either sign)."""
 
     def __init__(self, C: np.ndarray, x: np.ndarray, dt: float, p0_min: float,
                  x0: Optional[float]):
         self.C, self.x, self.dt, self.p0_min, self.x0 = C, x, dt, p0_min, x0
-        n, self.nw = C.shape
+        self.nw = C.shape[1]
         self.k = self.nw + (1 if x0 is None else 0)
         self.free = self.nw if x0 is None else None
-        self.M = np.empty((n, self.k + 1), order="F")
-        self.steps = np.arange(n, dtype=np.float64)
-        self.decay = None
+        # M = Z T for the columns Z = [G_tau[C] | e^{-t/tau} | x] of _core.filter_gram
+        T = np.zeros((self.nw + 2, self.k + 1))
+        T[:self.k, :self.k] = np.eye(self.k)
+        T[self.nw + 1, self.k] = 1.0
+        T[0, self.k] = -p0_min
+        if x0 is not None:
+            T[self.nw, self.k] = -x0
+        self.T = T
 
     def fill(self, s: float) -> np.ndarray:
-        """M(s), filled in place."""
-        M, nw, k = self.M, self.nw, self.k
+        """M(s) itself (n, k + 1), Fortran order, for a QR of the final fit."""
+        nw, k = self.nw, self.k
         tau = math.exp(s)
+        M = np.empty((self.x.size, k + 1), order="F")
         _core.filter_columns(self.dt, tau, 0.0, self.C, out=M[:, :nw])
         decay = _core.decay_series(self.dt, tau, M.shape[0])
         M[:, k] = self.x - self.p0_min * M[:, 0]
@@ -97,38 +105,32 @@ class DynamicFit:
             M[:, nw] = decay
         else:
             M[:, k] -= self.x0 * decay
-        self.decay = decay
         return M
+
+    def gram(self, s: float) -> np.ndarray:
+        """The Gram matrix M(s)^T M(s), in one pass over the data (M is never formed)."""
+        T = self.T
+        return T.T @ _core.filter_gram(self.dt, math.exp(s), self.C, self.x) @ T
 
     def cost(self, s: float) -> float:
         """The residual norm at s (from the Gram matrix)."""
-        y, cost = gram_nnls(self.fill(s), self.free)
+        y, cost = gram_nnls(self.gram(s), self.free)
         return cost if y is not None else float("inf")
 
     def slope(self, s: float) -> float:
         """f'(s) of the squared residual, the weights y solved from the Gram matrix.
 
         With y fixed the residual is one filtered series, r = G_tau[C w] + c e^{-t/tau} - x
-        (w: the regressor weights with p0_min added back, c: x0 or its weight), so its
-        derivative costs two filter passes over one column: for y[i] = a y[i-1] +
-        (1 - a) u[i-1], a = e^{-dt/tau}, dy/da = z with z[i] = a z[i-1] + y[i-1] - u[i-1],
-        the same filter on (y - u) / (1 - a); da/ds = a dt / tau; d(a^i)/ds = a^i i dt / tau.
-        """
-        y, _cost = gram_nnls(self.fill(s), self.free)
+        (w: the regressor weights with p0_min added back, c: x0 or its weight), which
+        _core.filter_residual_slope forms with its derivative in s in one pass over C."""
+        y, _cost = gram_nnls(self.gram(s), self.free)
         if y is None:
             return float("nan")
-        tau = math.exp(s)
-        a, gain = math.exp(-self.dt / tau), -math.expm1(-self.dt / tau)
         w = y[:self.nw].copy()
         w[0] += self.p0_min
-        u = self.C @ w
-        filtered = _core.filter_first_order(self.dt, tau, 0.0, u)
         c = y[self.nw] if self.x0 is None else self.x0
-        r = filtered + c * self.decay - self.x
-        dr = _core.filter_first_order(self.dt, tau, 0.0, (filtered - u) / gain)
-        dr *= a * self.dt / tau
-        dr += c * (self.dt / tau) * self.steps * self.decay
-        return 2.0 * float(r @ dr)
+        _rr, rdr = _core.filter_residual_slope(self.dt, math.exp(s), self.C, w, c, self.x)
+        return 2.0 * rdr
 
 
 def level_steps(n: int):
