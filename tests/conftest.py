@@ -2,17 +2,22 @@
 
 ``fmus``: dict model id -> path of the built .fmu (every fmu_src/<Id>/model.c).
 ``all_fmus``: the same built with ``platforms="all"`` (linux64, win64, darwin64; zig).
-``run_child``: tests.fmu_harness.run_child, runs crash-prone FMU calls in a child process.
 The build does not touch fmu_src/ (update_sources=False), so that the test comparing the
-committed modelDescription.xml with the generated one can catch drift."""
+committed modelDescription.xml with the generated one can catch drift.
+
+Every test that drives an FMU does so through the one test host, ``tests/fmu/host.py``
+(importable as ``host`` from every test module); the instances a test leaves are freed
+after it."""
 import sys
 from pathlib import Path
 
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+HERE = Path(__file__).resolve().parent
+sys.path[:0] = [str(HERE), str(HERE / "fmu")]
 
 import fmu_harness  # noqa: E402
+from host import Host  # noqa: E402
 
 
 @pytest.fixture(scope="session")
@@ -34,3 +39,11 @@ def all_fmus(tmp_path_factory):
 @pytest.fixture(scope="session")
 def run_child():
     return fmu_harness.run_child
+
+
+@pytest.fixture(autouse=True)
+def free_hosts():
+    """Frees the instances a test left (a failed assertion or a skip before its free())."""
+    yield
+    for h in list(Host.live):
+        h.free()

@@ -2,7 +2,6 @@
 import pytest
 
 from aspifmu.fmubuild import model_ids
-from host import Host
 
 
 def pytest_generate_tests(metafunc):
@@ -14,11 +13,3 @@ def pytest_generate_tests(metafunc):
 def fmu(fmus, fmu_id):
     """Path of the built FMU ``fmu_id``."""
     return fmus[fmu_id]
-
-
-@pytest.fixture(autouse=True)
-def free_hosts():
-    """Frees the instances a test left (a failed assertion or a skip before its free())."""
-    yield
-    for h in list(Host.live):
-        h.free()

@@ -6,9 +6,9 @@ fmi2 API bound to it as ``.fmu``, name-based get/set, ``status()``
 returning the status of a raw fmi2 call instead of raising, and ``messages`` as
 (status, category, text) tuples parsed from the adapter's log.
 
-``run_in_child(function, *args)`` runs a named function of ``tests/fmu/scenarios.py`` in a
-fresh Python process, so that a crash of an FMU (segfault, abort) fails the calling test
-instead of killing pytest.
+``run_in_child(function, *args)`` runs a named function of ``tests/fmu/scenarios.py`` (or,
+named ``module.function``, of another module of ``tests/fmu/``) in a fresh Python process, so
+that a crash of an FMU (segfault, abort) fails the calling test instead of killing pytest.
 """
 from __future__ import annotations
 
@@ -124,11 +124,16 @@ class Host:
             return self.fmu.getInteger([v.valueReference])[0]
         return bool(self.fmu.getBoolean([v.valueReference])[0])
 
-    def init(self, start_time=0.0, stop_time=None, **start_values):
-        """Start values, fmi2SetupExperiment, enter and exit initialisation mode."""
+    def enter(self, start_time=0.0, stop_time=None, **start_values):
+        """Start values, fmi2SetupExperiment, enter initialisation mode."""
         self.set(**start_values)
         self.fmu.setupExperiment(startTime=start_time, stopTime=stop_time)
         self.fmu.enterInitializationMode()
+        return self
+
+    def init(self, start_time=0.0, stop_time=None, **start_values):
+        """Start values, fmi2SetupExperiment, enter and exit initialisation mode."""
+        self.enter(start_time, stop_time, **start_values)
         self.fmu.exitInitializationMode()
         return self
 
@@ -174,15 +179,19 @@ class Host:
 
 
 def run_in_child(function: str, *args, timeout: float = 300.0) -> object:
-    """Runs ``scenarios.<function>(*args)`` (JSON-able arguments) in a fresh Python process and
-    returns its JSON-able result. Raises AssertionError with the child's output when it fails
-    or is killed by a signal."""
-    code = ("import json, sys; sys.path.insert(0, sys.argv[1]); import scenarios; "
-            "print('\\nRESULT ' + json.dumps(getattr(scenarios, sys.argv[2])(*json.loads(sys.argv[3]))))")
+    """Runs ``scenarios.<function>(*args)`` (JSON-able arguments; ``function`` may name its
+    module of tests/fmu/ as ``module.function``) in a fresh Python process and returns its
+    JSON-able result. Raises AssertionError with the child's output when it fails or is
+    killed by a signal."""
+    module, _, name = function.rpartition(".")
+    code = ("import importlib, json, sys; sys.path.insert(0, sys.argv[1]); "
+            "f = getattr(importlib.import_module(sys.argv[2]), sys.argv[3]); "
+            "print('\\nRESULT ' + json.dumps(f(*json.loads(sys.argv[4]))))")
     # the child imports what this process imports (e.g. a relative PYTHONPATH of a checkout)
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(os.path.abspath(p) for p in sys.path if p))
     with tempfile.TemporaryDirectory(prefix="fmu-child-") as tmp:
-        proc = subprocess.run([sys.executable, "-c", code, str(HERE), function, json.dumps(args)],
+        proc = subprocess.run([sys.executable, "-c", code, str(HERE), module or "scenarios", name,
+                               json.dumps(args)],
                               capture_output=True, text=True, timeout=timeout, cwd=tmp, env=env)
     if proc.returncode != 0:
         how = f"exit code {proc.returncode}"
