@@ -16,7 +16,6 @@ import pytest
 HERE = Path(__file__).resolve().parent
 sys.path[:0] = [str(HERE), str(HERE / "fmu")]
 
-import fmu_harness  # noqa: E402
 from host import Host  # noqa: E402
 
 
@@ -34,11 +33,6 @@ def all_fmus(tmp_path_factory):
 
     out = tmp_path_factory.mktemp("fmus-all")
     return build_fmus(out, platforms="all", update_sources=False)
-
-
-@pytest.fixture(scope="session")
-def run_child():
-    return fmu_harness.run_child
 
 
 @pytest.fixture(autouse=True)

@@ -9,7 +9,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 from fmpy import read_model_description
-from fmpy.fmi2 import FMU2Slave
 
 from aspifmu import AspiParameters, start_values
 from aspifmu.csvio import read_measurements
@@ -19,7 +18,8 @@ from aspifmu.fmubuild.actuator import build_actuator_fmus
 from aspifmu.fmubuild.defaults import HEADER_NAME, PAPER, defaults_header
 from aspifmu.from_data import fit_actuator
 from aspifmu.reference import Sine
-from fmu_harness import rebuild_from_sources
+from host import Host
+from rebuild import rebuild_from_sources
 
 DATA = Path(__file__).resolve().parent.parent / "examples" / "data"
 TRUTH = json.loads((DATA / "nontwin_truth.json").read_text())
@@ -52,33 +52,14 @@ def _starts(path):
     return md, {v.name: v.start for v in md.modelVariables if v.causality == "parameter"}
 
 
-def _instance_values(path, md):
+def _instance_values(path):
     """Every parameter's value right after instantiation, nothing set: the compiled-in
     defaults."""
-    fmu = FMU2Slave(guid=md.guid, unzipDirectory=_unzip(path), modelIdentifier=md.coSimulation.modelIdentifier,
-                    instanceName="probe")
-    fmu.instantiate()
-    fmu.setupExperiment(startTime=0.0)
-    fmu.enterInitializationMode()
+    h = Host(path, name="probe").enter()
     try:
-        out = {}
-        for v in md.modelVariables:
-            if v.causality != "parameter":
-                continue
-            if v.type == "Real":
-                out[v.name] = fmu.getReal([v.valueReference])[0]
-            elif v.type == "Integer":
-                out[v.name] = fmu.getInteger([v.valueReference])[0]
-            else:
-                out[v.name] = fmu.getBoolean([v.valueReference])[0]
-        return out
+        return {v.name: h.get(v.name) for v in h.md.modelVariables if v.causality == "parameter"}
     finally:
-        fmu.freeInstance()
-
-
-def _unzip(path):
-    from fmpy import extract
-    return extract(str(path))
+        h.free()
 
 
 def test_built_fmus_default_to_the_parameter_file(built):
@@ -94,7 +75,7 @@ def test_built_fmus_default_to_the_parameter_file(built):
         assert float(md.defaultExperiment.stepSize) <= params.default_step()
         steps.add(float(md.defaultExperiment.stepSize))
         # the binary's own defaults (nothing set) are the modelDescription's start values
-        values = _instance_values(path, md)
+        values = _instance_values(path)
         for name, start in starts.items():
             assert values[name] == type(values[name])(start) if not isinstance(values[name], float) \
                 else values[name] == float(start), (model_id, name)
@@ -114,10 +95,9 @@ def test_built_fmus_rebuild_unchanged_from_their_sources(built, tmp_path):
     scale, params, fmus = built
     if scale != 1.0:
         pytest.skip("one rebuild suffices")
-    for model_id, path in fmus.items():
+    for path in fmus.values():
         rebuilt = rebuild_from_sources(path, tmp_path)
-        md, starts = _starts(path)
-        assert _instance_values(rebuilt, md) == _instance_values(path, md)
+        assert _instance_values(rebuilt) == _instance_values(path)
 
 
 def test_built_controller_holds_the_funnel_around_the_nontwin_actuator(built, fmus):

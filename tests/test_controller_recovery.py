@@ -4,17 +4,11 @@ the saturated flag, anti-windup, one warning per episode, no chatter, and the wa
 (logStatusWarning, fmi2DoStep returns fmi2OK)."""
 import numpy as np
 import pytest
-from fmpy import extract
 
-from controller_loop import ACT, CTRL, run_loop
+from controller_loop import run_loop
 
 PLATEAU = 5.0
 LEVELS = [0.0, 3.0, -3.0, 3.0, -3.0]  # jumps of 3 and 6 um
-
-
-@pytest.fixture(scope="module")
-def unzipped(fmus, tmp_path_factory):
-    return {i: extract(str(fmus[i]), str(tmp_path_factory.mktemp(i))) for i in (CTRL, ACT)}
 
 
 def steps(t):
@@ -22,8 +16,8 @@ def steps(t):
 
 
 @pytest.fixture(scope="module")
-def step_run(unzipped):
-    return run_loop(unzipped, 1e-3, PLATEAU * len(LEVELS), steps, lambda t: 0.0 * t,
+def step_run(fmus):
+    return run_loop(fmus, 1e-3, PLATEAU * len(LEVELS), steps, lambda t: 0.0 * t,
                     act={"tau": 0.1, "x0": 0.0})
 
 
@@ -70,19 +64,19 @@ def test_reinitialised_funnel_starts_from_the_error(step_run):
         assert rho[j] == pytest.approx((abs(e) / 5.0 - 0.07) * np.exp(-(t[j] - t[i])) + 0.07, rel=1e-9)
 
 
-def test_serialized_state_carries_the_recovery_state(unzipped, step_run):
+def test_serialized_state_carries_the_recovery_state(fmus, step_run):
     """Saved in the middle of the second plateau (after one re-initialisation, the funnel
     restarted and a saturation episode behind it) and loaded into fresh instances, the run
     continues bit-identically: the reset count, the re-initialised funnel, the episode flag
     and the estimates are part of the FMU state."""
     k = int(round(7.0 / 1e-3))
     kw = dict(act={"tau": 0.1, "x0": 0.0})
-    saving = run_loop(unzipped, 1e-3, PLATEAU * len(LEVELS), steps, lambda t: 0.0 * t, save_at=k, **kw)
+    saving = run_loop(fmus, 1e-3, PLATEAU * len(LEVELS), steps, lambda t: 0.0 * t, save_at=k, **kw)
     assert saving["saved"] is not None
-    revived = run_loop(unzipped, 1e-3, PLATEAU * len(LEVELS), steps, lambda t: 0.0 * t,
+    revived = run_loop(fmus, 1e-3, PLATEAU * len(LEVELS), steps, lambda t: 0.0 * t,
                        resume=saving["saved"], **kw)
     for name in ("x", "v", "e", "funnelLow", "funnelUp", "ud", "zetaHat", "inFunnel", "saturated"):
-        np.testing.assert_array_equal(revived[name][k:], step_run[name][k:], err_msg=name)
+        np.testing.assert_array_equal(revived[name], step_run[name][k:], err_msg=name)
         np.testing.assert_array_equal(saving[name], step_run[name], err_msg=name)
     assert revived["funnelResets"] == 4
     # the saved stretch holds what the state must carry: a re-initialised funnel (rho far
@@ -91,9 +85,9 @@ def test_serialized_state_carries_the_recovery_state(unzipped, step_run):
     assert np.any(step_run["saturated"][k:]) and not step_run["saturated"][k]
 
 
-def fast_sine(unzipped, v_max, T=20.0):
+def fast_sine(fmus, v_max, T=20.0):
     xd = (lambda t: 10 * np.sin(2 * np.pi * t)), (lambda t: 20 * np.pi * np.cos(2 * np.pi * t))
-    return run_loop(unzipped, 1e-3, T, *xd, ctrl={"vMax": v_max}, act={"tau": 0.1, "x0": 1.8})
+    return run_loop(fmus, 1e-3, T, *xd, ctrl={"vMax": v_max}, act={"tau": 0.1, "x0": 1.8})
 
 
 def episodes(flag):
@@ -103,13 +97,13 @@ def episodes(flag):
 
 
 @pytest.mark.parametrize("v_max", [6.0, 5.0])
-def test_saturation_is_flagged_warned_once_per_episode_without_chatter(unzipped, v_max):
+def test_saturation_is_flagged_warned_once_per_episode_without_chatter(fmus, v_max):
     """xd = 10 sin 2 pi t um, tau = 0.1 s, h = 1e-3: saturated is true at every sample cut at
     a limit and through the episode (cut samples less than tauModel apart), one warning per
     episode, and after the first second |dv| > 0.5 A on at most 0.5 % of the samples (a
     smooth 6 A, 1 Hz command moves about 0.04 A per step). vMax = 6 A is the issue's case;
     5 A puts the peaks out of reach."""
-    r = fast_sine(unzipped, v_max)
+    r = fast_sine(fmus, v_max)
     t, v = r["t"], r["v"]
     cut = ((v >= v_max) | (v <= -6.0)) & (r["inverseResidual"] != 0)
     assert np.all(r["saturated"][cut])

@@ -1,8 +1,39 @@
-"""AspiController FMU as a package: it validates, its committed modelDescription.xml is the
-generated one, its sources/ rebuild it bit-identically, and its documentation lists every
-deviation from the paper. The controller's behaviour is tested in test_fmu_controller.py."""
+"""AspiController FMU as a package: its interface (names, units, defaults), it validates, its
+committed modelDescription.xml is the generated one, its sources/ rebuild it bit-identically,
+and its documentation lists every deviation from the paper. The controller's behaviour is
+tested in test_fmu_controller.py."""
+import pytest
+from fmpy import read_model_description
 
-CTRL = "AspiController"
+from controller_loop import ACT, CTRL, CTRL_OUTPUTS
+from host import run_in_child
+from rebuild import rebuild_from_sources
+
+
+def test_interface_names_units_and_defaults(fmus):
+    v = {x.name: x for x in read_model_description(str(fmus[CTRL])).modelVariables}
+    for name in ("x", "xd", "dxd"):
+        assert v[name].causality == "input" and v[name].type == "Real"
+    for name in CTRL_OUTPUTS + ["inFunnel"]:
+        assert v[name].causality == "output"
+    assert v["inFunnel"].type == "Boolean" and v["mode"].type == "Integer"
+    assert v["v"].unit == "A" and v["x"].unit == "um" and v["dxd"].unit == "um/s"
+    defaults = {"vMin": -6, "vMax": 6, "k1": 45, "etaZeta": 1, "GammaA": 1, "etaD": 40,
+                "rho0": 1, "rhoInf": 0.07, "lambda": 1, "Mlow": -10, "Mup": 10, "zeta0": 0.1,
+                "a0": 0, "D0": 0, "mode": 1, "p0": 0.0284, "p[1]": 0.8593, "r[8]": 3.6177,
+                "q[3]": 0.2777, "c[3]": 1.8, "g1": 0.0497, "g2": 0.6205, "R1": 100,
+                "nPlay": 8, "nShift": 3}
+    for name, value in defaults.items():
+        assert v[name].causality == "parameter", name
+        assert float(v[name].start) == pytest.approx(value, abs=0), name
+    for name in ("zetaMin", "zetaMax", "DMax", "satWidth"):
+        assert v[name].causality == "parameter"
+    # the estimated model's names and value references are the actuator's
+    act = {x.name: x for x in read_model_description(str(fmus[ACT])).modelVariables}
+    for name in ["p0", "nPlay", "nShift", "g1", "g2", "R1"] + [f"{a}[{i}]" for a in "pr" for i in range(1, 17)] \
+            + [f"{a}[{i}]" for a in "qc" for i in range(1, 9)]:
+        assert (v[name].valueReference, v[name].start, v[name].unit) == \
+               (act[name].valueReference, act[name].start, act[name].unit), name
 
 
 def test_validation_reports_no_problem(fmus):
@@ -23,32 +54,14 @@ def test_committed_model_description_is_the_generated_one(fmus):
     assert {"sources/ppc.c", "sources/ppc.h", "sources/model.c", "sources/inverse.c"} <= names
 
 
-def test_fmpy_compile_from_sources_is_bit_identical(fmus, tmp_path, run_child):
+def test_fmpy_compile_from_sources_is_bit_identical(fmus, tmp_path):
     """sources/ holds everything to rebuild the controller (`fmpy compile`, a CMake build);
     the rebuilt binary computes bit-identical outputs. Not a skip without cmake (the test
     extra installs it into this interpreter's scripts folder, which an unactivated virtual
     env does not put on PATH): the claim would go unchecked."""
-    from fmu_harness import rebuild_from_sources
     rebuilt = rebuild_from_sources(fmus[CTRL], tmp_path)
-    run_child(r"""
-        import numpy as np
-        def go(path):
-            s = H.Slave(path).init(x=1.8)
-            names = ["v", "ud", "e", "z1", "zetaHat", "aHat", "DHat", "inverseResidual"]
-            vr = [s.vr(n) for n in names]
-            out, t, x = [], 0.0, 1.8
-            for i in range(3000):
-                h = 1e-4 * (1 + i % 7)
-                s.fmu.setReal([s.vr("x"), s.vr("xd"), s.vr("dxd")], [x, 5 * np.sin(t), 5 * np.cos(t)])
-                s.fmu.doStep(t, h)
-                t += h
-                o = s.fmu.getReal(vr)
-                x += 0.1 * (0.8 * o[1] + 0.5 - x)  # some plant-like feedback
-                out.append(o)
-            return np.array(out)
-        a, b = go(FMUS["original"]), go(FMUS["rebuilt"])
-        assert np.array_equal(a, b), np.max(np.abs(a - b))
-    """, {"original": fmus[CTRL], "rebuilt": rebuilt})
+    out = run_in_child("rebuild.same_outputs", str(fmus[CTRL]), str(rebuilt))
+    assert out["equal"], out["max_difference"]
 
 
 def test_documentation_lists_every_addition_to_the_paper_as_a_deviation(fmus):
