@@ -107,10 +107,16 @@ typedef struct {
 
 typedef struct FmuStateObj FmuStateObj;
 
+/* How fmi2Set* may change a variable, by causality and variability (FMI 2.0 Table 3). */
+enum { SET_ALWAYS = 0, SET_BEFORE_STEPPING = 1, SET_NEVER = 2 };
+
 /* Lookup built once at instantiation, so that get/set and the per-step input and
- * output checks cost O(1) per variable instead of a scan of the whole table. */
+ * output checks cost O(1) per variable instead of a scan of the whole table: a get or a
+ * set of n variables reads n offsets and (set) n rules, nothing else. */
 typedef struct {
     short index[3][MAX_VR];       /* 1 + table position of (type, vr); 0 = no such variable */
+    int offset[3][MAX_VR];        /* byte offset of (type, vr) in the data; -1 = no such variable */
+    unsigned char set_rule[3][MAX_VR];                         /* SET_* of (type, vr) */
     unsigned short real_inputs[MAX_IO], real_outputs[MAX_IO];  /* table positions */
     size_t input_offsets[MAX_IO], output_offsets[MAX_IO];      /* their offsets in the data */
     size_t n_real_inputs, n_real_outputs;

@@ -25,9 +25,14 @@ void glue_build_index(Instance *inst)
     Lookup *lk = inst->lookup;
     size_t i;
     memset(lk, 0, sizeof *lk);
+    memset(lk->offset, 0xff, sizeof lk->offset); /* every int -1 */
     for (i = 0; i < m->n_variables; i++) {
         const ModelVariable *v = &m->variables[i];
         lk->index[v->type][v->vr] = (short)(i + 1);
+        lk->offset[v->type][v->vr] = (int)v->offset;
+        lk->set_rule[v->type][v->vr] = (unsigned char)(
+            v->causality == MV_OUTPUT || v->causality == MV_LOCAL ? SET_NEVER
+            : v->causality == MV_PARAMETER && v->variability == MV_FIXED ? SET_BEFORE_STEPPING : SET_ALWAYS);
         if (v->type == MV_REAL && v->causality == MV_INPUT) {
             lk->input_offsets[lk->n_real_inputs] = v->offset;
             lk->real_inputs[lk->n_real_inputs++] = (unsigned short)i;
@@ -157,53 +162,85 @@ static const void *data_for_get(Instance *inst, const char *fn, ModelVarType typ
     return inst->scratch;
 }
 
+/* The offsets of vr[0..nvr) in the data (lk->offset[type]), after a check that every one
+ * names a variable of the type: NULL (with the error logged) when one does not. */
+static const int *known_offsets(Instance *inst, const char *fn, ModelVarType type, const fmi2ValueReference vr[],
+                                size_t nvr)
+{
+    const int *off = inst->lookup->offset[type];
+    size_t i;
+    for (i = 0; i < nvr; i++)
+        if (vr[i] >= MAX_VR || off[vr[i]] < 0) {
+            glue_fail(inst, fn, "unknown value reference %u (no %s variable has it)", vr[i], glue_type_name(type));
+            return NULL;
+        }
+    return off;
+}
+
+/* One pass per call outside Initialization Mode, which reads each value as it checks its
+ * reference (a refused get changes nothing in the instance; value is then undefined). */
 static fmi2Status get_values(Instance *inst, const char *fn, ModelVarType type,
                              const fmi2ValueReference vr[], size_t nvr, void *value)
 {
-    const void *data;
+    const int *off = inst->lookup->offset[type];
+    const char *data;
     size_t i;
-    int ok;
+    int ok, x;
     if (nvr == 0) return fmi2OK;
     if (!vr || !value) return glue_fail(inst, fn, "vr or value array is NULL (nvr = %zu)", nvr);
-    for (i = 0; i < nvr; i++)
-        if (!find_var(inst, type, vr[i]))
-            return glue_fail(inst, fn, "unknown value reference %u (no %s variable has it)", vr[i],
-                             glue_type_name(type));
-    data = data_for_get(inst, fn, type, vr, nvr, &ok);
+    if (inst->g.state == ST_INIT_MODE && !known_offsets(inst, fn, type, vr, nvr)) return fmi2Error;
+    data = (const char *)data_for_get(inst, fn, type, vr, nvr, &ok);
     if (!ok) return fmi2Error;
     for (i = 0; i < nvr; i++) {
-        const ModelVariable *v = find_var(inst, type, vr[i]);
-        if (type == MV_REAL) ((fmi2Real *)value)[i] = *glue_real_at((void *)data, v);
-        else if (type == MV_INTEGER) ((fmi2Integer *)value)[i] = *int_at((void *)data, v);
-        else ((fmi2Boolean *)value)[i] = *int_at((void *)data, v) ? fmi2True : fmi2False;
+        if (vr[i] >= MAX_VR || off[vr[i]] < 0) break;
+        if (type == MV_REAL) {
+            memcpy((fmi2Real *)value + i, data + off[vr[i]], sizeof(fmi2Real));
+        } else {
+            memcpy(&x, data + off[vr[i]], sizeof x);
+            ((fmi2Integer *)value)[i] = type == MV_INTEGER ? x : (x ? fmi2True : fmi2False);
+        }
     }
-    return fmi2OK;
+    return i == nvr || known_offsets(inst, fn, type, vr, nvr) ? fmi2OK : fmi2Error;
+}
+
+/* Why variable v may not be set now (logged, fmi2Error); v is settable otherwise. */
+static fmi2Status set_refused(Instance *inst, const char *fn, const ModelVariable *v)
+{
+    if (v->causality == MV_OUTPUT || v->causality == MV_LOCAL)
+        return glue_fail(inst, fn, "variable %s (vr %u) is %s and cannot be set", v->name, v->vr,
+                         v->causality == MV_OUTPUT ? "an output" : "a local variable");
+    return glue_fail(inst, fn, "variable %s (vr %u) is a fixed parameter and cannot be set after "
+                     "initialization", v->name, v->vr);
 }
 
 static fmi2Status set_values(Instance *inst, const char *fn, ModelVarType type,
                              const fmi2ValueReference vr[], size_t nvr, const void *value)
 {
+    const unsigned char *rule = inst->lookup->set_rule[type];
+    /* SET_BEFORE_STEPPING refused after initialization, SET_NEVER always */
+    const unsigned refused_from = inst->g.state == ST_STEP_COMPLETE ? SET_BEFORE_STEPPING : SET_NEVER;
+    const int *off;
+    char *data = (char *)inst->data;
     size_t i;
     if (nvr == 0) return fmi2OK;
     if (!vr || !value) return glue_fail(inst, fn, "vr or value array is NULL (nvr = %zu)", nvr);
     /* check everything first, so that a refused call changes nothing */
-    for (i = 0; i < nvr; i++) {
-        const ModelVariable *v = find_var(inst, type, vr[i]);
-        if (!v)
-            return glue_fail(inst, fn, "unknown value reference %u (no %s variable has it)", vr[i],
-                             glue_type_name(type));
-        if (v->causality == MV_OUTPUT || v->causality == MV_LOCAL)
-            return glue_fail(inst, fn, "variable %s (vr %u) is %s and cannot be set", v->name, v->vr,
-                             v->causality == MV_OUTPUT ? "an output" : "a local variable");
-        if (v->causality == MV_PARAMETER && v->variability == MV_FIXED && inst->g.state == ST_STEP_COMPLETE)
-            return glue_fail(inst, fn, "variable %s (vr %u) is a fixed parameter and cannot be set after "
-                             "initialization", v->name, v->vr);
-    }
-    for (i = 0; i < nvr; i++) {
-        const ModelVariable *v = find_var(inst, type, vr[i]);
-        if (type == MV_REAL) *glue_real_at(inst->data, v) = ((const fmi2Real *)value)[i];
-        else if (type == MV_INTEGER) *int_at(inst->data, v) = ((const fmi2Integer *)value)[i];
-        else *int_at(inst->data, v) = ((const fmi2Boolean *)value)[i] != fmi2False;
+    off = known_offsets(inst, fn, type, vr, nvr);
+    if (!off) return fmi2Error;
+    for (i = 0; i < nvr; i++)
+        if (rule[vr[i]] >= refused_from) return set_refused(inst, fn, find_var(inst, type, vr[i]));
+    if (type == MV_REAL) {
+        const fmi2Real *in = (const fmi2Real *)value;
+        for (i = 0; i < nvr; i++) memcpy(data + off[vr[i]], &in[i], sizeof in[i]);
+    } else if (type == MV_INTEGER) {
+        const fmi2Integer *in = (const fmi2Integer *)value;
+        for (i = 0; i < nvr; i++) memcpy(data + off[vr[i]], &in[i], sizeof in[i]);
+    } else {
+        const fmi2Boolean *in = (const fmi2Boolean *)value;
+        for (i = 0; i < nvr; i++) {
+            int x = in[i] != fmi2False;
+            memcpy(data + off[vr[i]], &x, sizeof x);
+        }
     }
     return fmi2OK;
 }
