@@ -212,6 +212,13 @@ def test_simulate_realtime_flag_paces_the_run_and_reports_it(fmu_dir, tmp_path, 
     assert "real time: loop 0.2" in out and "of 200 steps started more than h/2 late" in out
 
 
+def test_simulate_refuses_a_negative_spin_in_one_line(fmu_dir, tmp_path, capsys):
+    assert main(["simulate", "--stop-time", "0.01", "--realtime", "--spin", "-1",
+                 "--fmu-dir", fmu_dir, "--out", str(tmp_path / "rt.csv")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "spin = -1.0" in err and len(err.splitlines()) == 1
+
+
 def test_version_flag_prints_the_package_version(capsys):
     import aspifmu
     with pytest.raises(SystemExit) as exc:

@@ -141,6 +141,25 @@ def test_realtime_run_fills_the_pacing_statistics(fmus):
             simulate(s, 0.1, 1e-3, realtime=True, engine="python")
 
 
+@pytest.mark.parametrize("spin", [0.0, 2e-4, 1.0])
+def test_paced_waits_change_no_value_whatever_the_spin(fmus, spin):
+    """Sleeping, busy-waiting part of each wait (the default), or all of it: the same
+    trajectory as the unpaced run, and the loop still ends at the stop time."""
+    st = {}
+    with closed_loop_system(fmus) as s:
+        free = simulate(s, 0.05, 1e-3)
+        paced = simulate(s, 0.05, 1e-3, realtime=True, spin=spin, stats=st)
+    assert paced.tobytes() == free.tobytes()
+    assert st["loop_time"] >= 0.05 - 1e-6
+
+
+@pytest.mark.parametrize("spin", [-1e-3, float("nan"), float("inf")])
+def test_spin_must_be_a_finite_time(fmus, spin):
+    with closed_loop_system(fmus) as s:
+        with pytest.raises(ValueError, match="spin = "):
+            simulate(s, 0.01, 1e-3, realtime=True, spin=spin)
+
+
 @pytest.mark.parametrize("engine", ["python", "compiled"])
 def test_memory_estimate_covers_the_measured_peak(fmus, engine):
     """The guard's per-step estimate against the peak that tracemalloc sees (numpy

@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..cosim.master import DEFAULT_SPIN
 from ._common import DeprecatedOption, build_or_reuse_fmus
 
 __all__ = ["add_parser", "run"]
@@ -72,6 +73,9 @@ def add_parser(subparsers):
     s.add_argument("--realtime", action="store_true",
                    help="pace the run to wall-clock time (hardware in the loop) and print "
                         "its deadline misses and lateness")
+    s.add_argument("--spin", type=float, default=DEFAULT_SPIN, metavar="SECONDS",
+                   help=f"with --realtime, busy-wait the last SECONDS before each deadline "
+                        f"(default {DEFAULT_SPIN:g}; 0: sleep through every wait)")
     s.add_argument("--progress", action="store_true",
                    help="always show a progress bar (default: on a terminal, for runs longer than about 3 s)")
     s.set_defaults(func=run)
@@ -174,7 +178,7 @@ def run(args):
     stats = {}
     res, track = run_loop(fmus, ctrl, plant, reference, stop, step, algorithm=algorithm,
                           progress=True if args.progress else None, realtime=args.realtime,
-                          stats=stats)
+                          stats=stats, spin=args.spin)
     write_csv(res, args.out)
     window = min(5.0, stop)
     late = track["time"] >= stop - window - 0.5 * step

@@ -1,6 +1,8 @@
 /* Wall clock for the compiled stepping loop: a monotonic time in seconds, a sleep until an
- * absolute time of that clock (so that a paced run does not drift), and the thread's timer
- * slack (Linux rounds sleeps up by it, 50 us by default). */
+ * absolute time of that clock (so that a paced run does not drift), a wait that sleeps and
+ * then busy-waits the last part (a sleeping thread, and on a virtual machine an idle
+ * virtual CPU, is woken up late by up to milliseconds), and the thread's timer slack
+ * (Linux rounds sleeps up by it, 50 us by default). */
 #ifndef ASPIFMU_CLOCK_H
 #define ASPIFMU_CLOCK_H
 
@@ -81,5 +83,23 @@ static long aspi_set_timer_slack(long ns)
 #endif
 }
 #endif
+
+/* The processor's spin-wait hint (less power, and the other hyperthread runs). */
+#if (defined(__GNUC__) || defined(__clang__)) && (defined(__x86_64__) || defined(__i386__))
+#define ASPI_PAUSE() __builtin_ia32_pause()
+#elif defined(_MSC_VER)
+#define ASPI_PAUSE() YieldProcessor()
+#else
+#define ASPI_PAUSE() ((void)0)
+#endif
+
+/* Until the clock reads t: asleep until t - spin, then busy-waiting. */
+static void aspi_wait_until(double t, double spin)
+{
+    if (t - aspi_now() > spin)
+        aspi_sleep_until(t - spin);
+    while (aspi_now() < t)
+        ASPI_PAUSE();
+}
 
 #endif

@@ -12,7 +12,7 @@ from libc.string cimport memcpy
 
 cdef extern from "_clock.h" nogil:
     double aspi_now()
-    void aspi_sleep_until(double t)
+    void aspi_wait_until(double t, double spin)
     long aspi_set_timer_slack(long ns)
 
 ctypedef int (*do_step_fn)(void*, double, double, int) noexcept nogil
@@ -271,7 +271,7 @@ def run(const size_t[::1] comp, const size_t[::1] do_step,
         const Py_ssize_t[::1] rec_slot, const Py_ssize_t[::1] rec_off, const int[::1] rec_kind,
         bint jacobi, bint rollback, int max_retries,
         object tick, Py_ssize_t tick_every,
-        bint realtime, double[::1] lateness, double[:, ::1] do_step_time):
+        bint realtime, double spin, double[::1] lateness, double[:, ::1] do_step_time):
     """Run the macro steps 0..n-1 (n = len(times) - 1) and write rows 0..n of the result.
 
     Batch b of the sets moves set_vr[set_vr_lo[b]:set_vr_lo[b+1]] with the slots at the
@@ -279,7 +279,7 @@ def run(const size_t[::1] comp, const size_t[::1] do_step,
     alike). states[i]: address of instance i's array of max_retries + 1 saved-state
     pointers. tick(k) is called with the GIL every tick_every steps (0: never). realtime:
     step k starts no earlier than loop start + k*h, lateness[k] receives how late it
-    started; do_step_time (m, n) receives each doStep's wall time (shape (0, 0): not
+    started, the last ``spin`` seconds of each wait busy-waited; do_step_time (m, n) receives each doStep's wall time (shape (0, 0): not
     measured).
 
     Returns (error, loop_time, retries, substeps); error None or (kind, instance, batch,
@@ -342,7 +342,7 @@ def run(const size_t[::1] comp, const size_t[::1] do_step,
                     deadline = start + k * h
                     now = aspi_now()
                     if now < deadline:
-                        aspi_sleep_until(deadline)
+                        aspi_wait_until(deadline, spin)
                         now = aspi_now()
                     lateness[k] = now - deadline
                 c.k = k
@@ -359,7 +359,7 @@ def run(const size_t[::1] comp, const size_t[::1] do_step,
                     with gil:
                         tick(k)
             if realtime and r == R_OK:
-                aspi_sleep_until(start + n * h)
+                aspi_wait_until(start + n * h, spin)
             loop_time = aspi_now() - start
     finally:
         if realtime:

@@ -42,10 +42,11 @@ def _batches(seq, which):
 
 
 def run_compiled(seq, vals, result, rec_names, rec_slots, ext, ext_slots, times, h, jacobi,
-                 rollback, max_retries, progress, info, realtime=False):
+                 rollback, max_retries, progress, info, realtime=False, spin=0.0):
     """Write rows 0..n of the structured ``result`` (its "time" column excepted) from the
     slot values; arguments as ``stepping.run_steps``. info receives retries, substeps,
-    loop_time and, with ``realtime``, the pacing figures (see ``simulate``)."""
+    loop_time and, with ``realtime``, the pacing figures (see ``simulate``, also for
+    ``spin``)."""
     n = len(times) - 1
     m = len(seq)
     comp = np.array([s.component for s, _, _ in seq], dtype=np.uintp)
@@ -76,7 +77,7 @@ def run_compiled(seq, vals, result, rec_names, rec_slots, ext, ext_slots, times,
             result.ctypes.data, result.dtype.itemsize,
             np.asarray(rec_slots, dtype=np.intp), rec_off, rec_kind,
             bool(jacobi), bool(rollback), int(max_retries), bar.tick, tick_every,
-            bool(realtime), lateness, do_step_time)
+            bool(realtime), float(spin), lateness, do_step_time)
         bar.finish()
     finally:
         bar.close()

@@ -17,12 +17,16 @@ from .compiled import run_compiled
 from .stepping import run_steps
 from .system import System
 
-__all__ = ["simulate", "memory_per_step"]
+__all__ = ["simulate", "memory_per_step", "DEFAULT_SPIN"]
+
+# seconds of each paced wait that are busy-waited (see simulate)
+DEFAULT_SPIN = 1e-3
 
 
 def simulate(system, stop_time, step_size, start_time=0.0, algorithm="gauss-seidel",
              order=None, outputs=None, rollback=False, max_retries=8, progress=None,
-             debug_logging=False, stats=None, engine="compiled", realtime=False):
+             debug_logging=False, stats=None, engine="compiled", realtime=False,
+             spin=DEFAULT_SPIN):
     """Run a fixed-step co-simulation of ``system`` from start_time to stop_time.
 
     algorithm: "gauss-seidel" (default) or "jacobi"; order: explicit Gauss-Seidel order
@@ -43,7 +47,12 @@ def simulate(system, stop_time, step_size, start_time=0.0, algorithm="gauss-seid
     earlier than k*step_size after the loop's start (absolute deadlines, no drift) and the
     loop ends at (stop_time - start_time). stats then also receives deadline_misses (steps
     that started more than step_size/2 late), lateness_max and lateness_p99 (s), and
-    do_step_max and do_step_p99: {instance: wall time of its fmi2DoStep (s)}.
+    do_step_max and do_step_p99: {instance: wall time of its fmi2DoStep (s)};
+    spin: with realtime, the last ``spin`` seconds before each deadline are busy-waited
+    (default 1 ms, the whole wait of a 1 kHz step on a light model: an operating system
+    wakes a sleeping thread, and a hypervisor an idle virtual CPU, late by up to
+    milliseconds; docs/realtime.md); 0 sleeps through every wait (no busy CPU, more
+    deadline misses).
 
     Returns a numpy structured array with a ``time`` column and one column per recorded
     variable; row k holds the values at t_k = start_time + k*step_size.
@@ -61,6 +70,9 @@ def simulate(system, stop_time, step_size, start_time=0.0, algorithm="gauss-seid
         raise ValueError(f"engine {engine!r}: use 'compiled' or 'python'")
     if realtime and engine != "compiled":
         raise ValueError("realtime=True paces the compiled loop: use engine='compiled'")
+    spin = float(spin)
+    if not (math.isfinite(spin) and spin >= 0):
+        raise ValueError(f"spin = {spin!r}: must be a number of seconds >= 0")
     h = float(step_size)
     t0, tend = float(start_time), float(stop_time)
     if not (math.isfinite(h) and h > 0):
@@ -204,7 +216,8 @@ def simulate(system, stop_time, step_size, start_time=0.0, algorithm="gauss-seid
                 int(max_retries), progress, info)
         if engine == "compiled":
             result = np.empty(n + 1, dtype=dtype)
-            run_compiled(seq, vals, result, dtype.names[1:], *args, realtime=realtime)
+            run_compiled(seq, vals, result, dtype.names[1:], *args, realtime=realtime,
+                         spin=spin)
         else:
             out = np.empty((n + 1, len(rec)))
             out[0] = vals[rec_slots]

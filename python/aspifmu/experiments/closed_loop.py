@@ -71,9 +71,11 @@ def closed_loop(fmus, stop_time=45.0, step=1e-3, tau=0.1, x0=1.8, controller_par
 
 
 def run_loop(fmus, controller_start, plant_start, reference, stop_time, step,
-             algorithm="gauss-seidel", progress=None, realtime=False, stats=None):
+             algorithm="gauss-seidel", progress=None, realtime=False, stats=None,
+             **simulate_options):
     """The loop of closed_loop() with exactly the given start values (an empty dict
-    sets none: the FMUs run on their defaults). reference: an aspifmu.reference object.
+    sets none: the FMUs run on their defaults). reference: an aspifmu.reference object;
+    simulate_options: more keywords of ``aspifmu.cosim.simulate`` (e.g. ``spin``).
     Returns (cosim result, tracking array on the sample grid)."""
     instances = [("controller", CONTROLLER, dict(controller_start)),
                  ("plant", ACTUATOR, dict(plant_start))]
@@ -83,7 +85,7 @@ def run_loop(fmus, controller_start, plant_start, reference, stop_time, step,
         system.set_input("controller.xd", reference.xd)
         system.set_input("controller.dxd", reference.dxd)
         res = simulate(system, stop_time, step, algorithm=algorithm, progress=progress,
-                       realtime=realtime, stats=stats)
+                       realtime=realtime, stats=stats, **simulate_options)
     t = res["time"]
     track = np.empty(len(t) - 1, dtype=[
         ("time", float), ("x", float), ("xd", float), ("e", float), ("e_controller", float),
