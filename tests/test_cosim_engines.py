@@ -38,6 +38,16 @@ def test_engines_are_bit_identical_on_the_closed_loop(fmus, algorithm):
     assert st_py["loop_time"] > 0 and st_cc["loop_time"] > 0
 
 
+@pytest.mark.parametrize("outputs", [
+    ["controller.e", "plant.x", "controller.v"],         # a Real get whose slots have a gap
+    ["controller.inverseEvaluations", "controller.v", "plant.u", "controller.e"],
+])
+def test_engines_are_bit_identical_on_chosen_outputs_in_any_order(fmus, outputs):
+    (py, _), (cc, _) = both(lambda: closed_loop_system(fmus), 0.3, 1e-3, outputs=outputs)
+    assert_identical(py, cc)
+    assert list(cc.dtype.names) == ["time", *outputs]
+
+
 @pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])
 def test_engines_are_bit_identical_on_a_loop_with_integer_and_boolean_outputs(fmus,
                                                                            algorithm):

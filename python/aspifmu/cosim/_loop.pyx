@@ -41,6 +41,7 @@ cdef struct Batch:
     const unsigned int* vr
     size_t n
     const Py_ssize_t* slots
+    int contiguous         # slots[j] == slots[0] + j for every j
 
 
 cdef struct Ctx:
@@ -110,6 +111,8 @@ cdef inline int _get(Ctx* c, Py_ssize_t b, void* comp) noexcept nogil:
     cdef size_t j
     cdef int st
     if x.real:
+        if x.contiguous:   # the slots are x.slots[0], x.slots[0] + 1, ...: read in place
+            return (<get_real_fn>x.fn)(comp, x.vr, x.n, c.vals + x.slots[0])
         st = (<get_real_fn>x.fn)(comp, x.vr, x.n, c.dbuf)
         if st <= 1:
             for j in range(x.n):
@@ -248,12 +251,17 @@ cdef void _fill(Batch* out, const size_t[::1] fn, const int[::1] real,
                 const unsigned int[::1] vr, const Py_ssize_t[::1] vr_lo,
                 const Py_ssize_t[::1] slots) noexcept:
     cdef Py_ssize_t b
+    cdef size_t j
     for b in range(fn.shape[0]):
         out[b].fn = <void*>fn[b]
         out[b].real = real[b]
         out[b].vr = &vr[vr_lo[b]] if vr.shape[0] else NULL
         out[b].n = vr_lo[b + 1] - vr_lo[b]
         out[b].slots = &slots[vr_lo[b]] if slots.shape[0] else NULL
+        out[b].contiguous = out[b].n > 0
+        for j in range(1, out[b].n):
+            if out[b].slots[j] != out[b].slots[0] + <Py_ssize_t>j:
+                out[b].contiguous = 0
 
 
 def run(const size_t[::1] comp, const size_t[::1] do_step,
