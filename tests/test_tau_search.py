@@ -118,3 +118,82 @@ def test_filter_residual_slope_equals_the_two_filter_computation(c):
     rr, rdr = _core.filter_residual_slope(h, tau, U, w, c, x)
     assert rr == pytest.approx(r @ r, rel=1e-12)
     assert rdr == pytest.approx(r @ dr, rel=1e-10)
+
+
+def qr_reference(v, x, prm, x0):
+    """tau and eq. 87's error by brute force, independent of the search and its kernels:
+    the NNLS residual by QR of the formed work matrix on a grid of 10 points per decade,
+    then bounded Brent to 1e-10 in log tau in the best cell."""
+    from scipy.optimize import minimize_scalar
+    from aspifmu.fitting import _nnls_work
+    C = np.asfortranarray(_core.regressors(prm.core(), v))
+    fit = DynamicFit(C, x, DT, 1e-6, x0)
+
+    def squared(s):
+        return _nnls_work(fit.fill(s), fit.free)[1] ** 2
+    grid = np.linspace(math.log(1e-4), math.log(10.0), 51)
+    i = int(np.argmin([squared(g) for g in grid]))
+    best = minimize_scalar(squared, bounds=(grid[i - 1], grid[i + 1]), method="bounded",
+                           options={"xatol": 1e-10})
+    s = float(best.x)
+    y, _ = _nnls_work(fit.fill(s), fit.free)
+    lam = y[:C.shape[1]].copy()
+    lam[0] += 1e-6
+    model = prm.__class__(p0=lam[0], p=lam[1:9], r=prm.r, q=lam[9:12], c=prm.c, g1=lam[12],
+                          g2=lam[13], R1=prm.R1)
+    x_model = _core.filter_first_order(DT, math.exp(s), y[14] if x0 is None else x0,
+                                       hysteresis(model, v))
+    return math.exp(s), float(np.max(np.abs(100.0 * (x - x_model) / np.max(np.abs(x)))))
+
+
+@pytest.mark.parametrize("x0", [None, X0])
+def test_search_equals_a_qr_brute_force_reference(x0):
+    prm, v, x = data()
+    n = 20_000                      # two levels: every 2nd sample, then all
+    tau, error = qr_reference(v[:n], x[:n], prm, x0)
+    _model, r = identify(v[:n], x[:n], prm.r, prm.c, dt=DT, x0=x0)
+    assert r.tau == pytest.approx(tau, rel=1e-6)
+    assert r.model_error_percent == pytest.approx(error, rel=1e-6)
+
+
+@pytest.mark.parametrize("n", [N, 400_000])   # two levels, and three
+def test_each_level_costs_a_few_slope_evaluations(monkeypatch, n):
+    """From the coarse minimum on, each level takes about three evaluations of the slope
+    (Newton, then secant steps), and the fit reuses the last one's weights."""
+    from aspifmu import tau_search
+    calls = {}
+    real_gram = DynamicFit.gram
+
+    def counting(self, s):
+        calls[self.x.size] = calls.get(self.x.size, 0) + 1
+        return real_gram(self, s)
+    monkeypatch.setattr(DynamicFit, "gram", counting)
+    prm = paper_parameters()
+    t = np.arange(n) * DT
+    v = 6.0 * np.exp(-0.25 * t / (n * DT / 10)) * np.sin(2 * np.pi * t)
+    x = _core.filter_first_order(DT, TAU, X0, hysteresis(prm, v))
+    x = x + 0.01 * np.random.default_rng(5).standard_normal(n)
+    _model, r = identify(v, x, prm.r, prm.c, dt=DT)
+    assert r.tau == pytest.approx(TAU, rel=1e-3)
+    steps = tau_search.level_steps(n)
+    assert len(calls) == len(steps)
+    coarse = min(calls)
+    assert calls[coarse] <= 16 + 6            # the grid, then a few slopes in the best cell
+    assert all(count <= 4 for size, count in calls.items() if size != coarse)
+
+
+def test_secant_root_converges_and_declines():
+    from aspifmu.tau_search import _secant_root
+    root = 0.3
+
+    def slope(s):                               # f' of a convex f with f'''/f'' = 0.8
+        return (s - root) + 0.4 * (s - root) ** 2
+    s, curvature = _secant_root(slope, 0.35, 1.5, -1.0, 1.0, 1e-10)
+    assert s == pytest.approx(root, abs=1e-10)
+    assert curvature == pytest.approx(1.0, rel=1e-6)
+    s, _ = _secant_root(slope, 0.2, None, -1.0, 1.0, 1e-10)   # a probe for the first step
+    assert s == pytest.approx(root, abs=1e-10)
+    assert _secant_root(slope, 0.35, 1.5, 0.25, 0.36, 1e-10) is not None   # bounds around it
+    assert _secant_root(slope, 0.35, 1.5, 0.32, 1.0, 1e-10) is None       # the root is out
+    assert _secant_root(lambda s: -slope(s), 0.35, 1.5, -1.0, 1.0, 1e-10) is None  # a maximum
+    assert _secant_root(lambda s: float("nan"), 0.35, 1.5, -1.0, 1.0, 1e-10) is None

@@ -27,7 +27,7 @@ from threadpoolctl import threadpool_limits
 from . import _core
 from .operators import _series, hysteresis
 from .params import AspiParameters, _as_scalar
-from .tau_search import DynamicFit, gram_nnls, level_steps, search_log_tau
+from .tau_search import DynamicFit, level_steps, search_log_tau
 
 __all__ = ["identify", "IdentificationReport", "DEFAULT_R1", "DEFAULT_P0_MIN"]
 
@@ -200,7 +200,7 @@ def _identify(v, x, r, c, dt, x0, tau_bounds, R1, p0_min, structure):
             np.asfortranarray(_core.regressors(template.core(), v[::d])[:, :n_weights]),
             x[::d], dt * d, p0_min, x0) for d in level_steps(v.size)]
         log_tau = search_log_tau(levels, np.log(bounds[0]), np.log(bounds[1]))
-        y, _ = gram_nnls(fit.gram(log_tau), fit.free)
+        y = fit.weights(log_tau)
         if y is None:  # the Gram matrix is not numerically positive definite
             y, _ = _nnls_work(fit.fill(log_tau), fit.free)
         lam = y[:n_weights] + shift0
