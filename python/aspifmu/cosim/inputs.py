@@ -26,7 +26,7 @@ def input_values(path, spec, times):
         except Exception:  # a scalar function of t, e.g. math.sin or an if on t
             whole = None
         if isinstance(whole, np.ndarray) and whole.shape == times.shape:
-            return whole.astype(float)
+            return np.asarray(whole, dtype=float)   # no copy: the master only reads it
         return np.fromiter((float(spec(t)) for t in times), dtype=float, count=len(times))
     if spec.ndim == 0:
         return np.full(len(times), float(spec))
@@ -35,5 +35,5 @@ def input_values(path, spec, times):
             raise ValueError(
                 f"input '{path}': a sampled array must have one value per communication "
                 f"point ({len(times)} for this run), got {len(spec)}; or give (t, value) rows")
-        return spec.astype(float)
+        return np.asarray(spec, dtype=float)
     return np.interp(times, spec[:, 0], spec[:, 1])
