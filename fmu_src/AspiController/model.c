@@ -337,17 +337,10 @@ static const ModelInterface model = {
                    "(Li, Su, Chen 2014)",
     .data_size = sizeof(ControllerData),
     .state_version = 2,
-    .variables = variables,
-    .n_variables = sizeof variables / sizeof variables[0],
+    MODEL_TABLE(variables),
     .default_step = ASPI_DEFAULT_STEP,
     .default_stop = 45.0,
-    .reset = reset,
-    .initialize = initialize,
-    .do_step = do_step,
-    .validate_state = validate_state,
+    MODEL_FUNCTIONS,
 };
 
-const ModelInterface *aspifmu_model(void)
-{
-    return &model;
-}
+MODEL_EXPORT(model)

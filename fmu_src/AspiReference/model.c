@@ -140,17 +140,10 @@ static const ModelInterface model = {
                    "a constant, a sine or steps",
     .data_size = sizeof(ReferenceData),
     .state_version = 1,
-    .variables = variables,
-    .n_variables = sizeof variables / sizeof variables[0],
+    MODEL_TABLE(variables),
     .default_step = 1e-3,
     .default_stop = 10.0,
-    .reset = reset,
-    .initialize = initialize,
-    .do_step = do_step,
-    .validate_state = validate_state,
+    MODEL_FUNCTIONS,
 };
 
-const ModelInterface *aspifmu_model(void)
-{
-    return &model;
-}
+MODEL_EXPORT(model)

@@ -82,6 +82,14 @@ typedef struct {
     int (*validate_state)(const void *data, double t0, char *msg, size_t msg_size);
 } ModelInterface;
 
+/* The parts of a model's ModelInterface that every model writes alike: its variable table
+ * and count, and its four functions, which each model.c names reset, initialize, do_step and
+ * validate_state. Then MODEL_EXPORT(interface) defines aspifmu_model() below. */
+#define MODEL_TABLE(table) .variables = (table), .n_variables = sizeof(table) / sizeof((table)[0])
+#define MODEL_FUNCTIONS .reset = reset, .initialize = initialize, .do_step = do_step, .validate_state = validate_state
+#define MODEL_EXPORT(interface) \
+    const ModelInterface *aspifmu_model(void) { return &(interface); }
+
 /* Writes the printf-style message into msg and returns MODEL_ERROR: for the model
  * functions above, whose messages begin with the variable to change. */
 int model_error(char *msg, size_t msg_size, const char *fmt, ...);
