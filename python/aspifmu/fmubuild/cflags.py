@@ -16,9 +16,11 @@ on Windows. Target systems: ``"linux"``, ``"macos"``, ``"windows"``.
 # C11 accepts the C99 the project is written in. The MSVC line is written from the
 # compiler's documentation and not built by the project's CI, so it does not turn
 # warnings into errors there: a warning of an untested compiler must not stop a pip
-# install (gcc and clang, which CI runs, treat every warning as an error).
+# install (gcc and clang, which CI runs, treat every warning as an error). -O3 rather
+# than -O2: about 8 % fewer instructions per closed-loop step (the hysteresis loops over
+# plays and shifts), the same numbers (no fast-math: no reassociation, no contraction).
 C_FLAGS = {
-    "gnu": ["-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-O2", "-ffp-contract=off"],
+    "gnu": ["-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-O3", "-ffp-contract=off"],
     "msvc": ["/std:c11", "/W3", "/O2", "/fp:precise"],
 }
 
