@@ -25,6 +25,7 @@ def test_bench_runs_every_part_and_its_contestants_agree(fmus):
         assert re.search(rf"h = {h}: .* faster than real time", text)
     assert "C loop (cloop.c; its loop)" in text and "plain fmpy FMU2Slave loop" in text
     assert f["realtime_steps"] == 20 and f["realtime_loop_time"] >= 0.02 - 1e-6
+    assert f["realtime_sleep_steps"] == 20 and f["realtime_sleep_loop_time"] >= 0.02 - 1e-6
     assert re.search(r"deadline misses \(> h/2 late\) \d+", text)
     assert re.search(r"controller fmi2DoStep wall time: max", text)
     assert re.search(r"hysteresis per sample .* \d+x", text)

@@ -8,8 +8,9 @@ clock inside C) and the minimum of the same number of runs for every contestant:
   output recorded), ``aspifmu.cosim.simulate`` (its stepping loop, ``stats["loop_time"]``,
   and the whole call), its Python reference loop, and a plain fmpy ``FMU2Slave`` loop;
   with the ratios and how much faster than real time the run is;
-* a paced run, ``simulate(..., realtime=True)``, 2 s at 1 kHz: its length, deadline misses
-  and lateness, and each FMU's fmi2DoStep wall time;
+* paced runs, ``simulate(..., realtime=True)``, 2 s at 1 kHz, with the default ``spin``
+  and with every wait slept through: length, deadline misses and lateness, and each FMU's
+  fmi2DoStep wall time;
 * the C core (hysteresis, inverse) against a lean numpy per-sample loop;
 * identification times on 100,000 and 1,000,000 samples with the BLAS thread count.
 

@@ -208,22 +208,30 @@ def _print_table(f, steps, stop_time, slow_steps, repeat, why, p):
 
 
 def bench_realtime(fmus, seconds: float, h: float, p) -> Dict[str, float]:
-    """A paced run (simulate(..., realtime=True)); prints and returns its statistics."""
-    st: Dict = {}
-    with readme_system(fmus) as system:
-        system.simulate(seconds, h, realtime=True, stats=st, progress=False)
-    n = st["steps"]
-    f = {"realtime_loop_time": st["loop_time"], "realtime_steps": n,
-         "realtime_misses": st["deadline_misses"], "realtime_lateness_max": st["lateness_max"],
-         "realtime_lateness_p99": st["lateness_p99"]}
-    p(f"Real time: simulate(..., realtime=True), {seconds:g} s at h = {h:g} s ({n} steps)")
-    p(f"  paced loop lasted {st['loop_time']:.4f} s "
-      f"({100 * (st['loop_time'] / seconds - 1):+.3f} % of {seconds:g} s); deadline misses "
-      f"(> h/2 late) {st['deadline_misses']} = {100 * st['deadline_misses'] / n:.3f} % of "
-      f"steps; lateness max {st['lateness_max'] * 1e6:.0f} us, p99 "
-      f"{st['lateness_p99'] * 1e6:.0f} us (targets: within 1 %, <= 0.1 % misses, on an "
-      "otherwise idle machine)")
-    for name in st["do_step_max"]:
-        p(f"  {name} fmi2DoStep wall time: max {st['do_step_max'][name] * 1e6:.1f} us, "
-          f"p99 {st['do_step_p99'][name] * 1e6:.1f} us")
+    """Paced runs (simulate(..., realtime=True)) with the default spin and with spin=0
+    (every wait slept through); prints and returns their statistics (the default's keys
+    realtime_*, the other's realtime_sleep_*)."""
+    from ..cosim.master import DEFAULT_SPIN
+    f: Dict[str, float] = {}
+    p(f"Real time: simulate(..., realtime=True), {seconds:g} s at h = {h:g} s "
+      f"({int(round(seconds / h))} steps); targets: within 1 %, <= 0.1 % misses, on an "
+      "otherwise idle machine")
+    for key, spin in (("realtime", DEFAULT_SPIN), ("realtime_sleep", 0.0)):
+        st: Dict = {}
+        with readme_system(fmus) as system:
+            system.simulate(seconds, h, realtime=True, spin=spin, stats=st, progress=False)
+        n = st["steps"]
+        f.update({f"{key}_loop_time": st["loop_time"], f"{key}_steps": n,
+                  f"{key}_misses": st["deadline_misses"],
+                  f"{key}_lateness_max": st["lateness_max"],
+                  f"{key}_lateness_p99": st["lateness_p99"]})
+        p(f"  spin = {spin:g} s{' (default)' if spin == DEFAULT_SPIN else ' (sleep only)'}: "
+          f"paced loop lasted {st['loop_time']:.4f} s "
+          f"({100 * (st['loop_time'] / seconds - 1):+.3f} % of {seconds:g} s); deadline misses "
+          f"(> h/2 late) {st['deadline_misses']} = {100 * st['deadline_misses'] / n:.3f} % of "
+          f"steps; lateness max {st['lateness_max'] * 1e6:.0f} us, p99 "
+          f"{st['lateness_p99'] * 1e6:.0f} us")
+        for name in st["do_step_max"]:
+            p(f"    {name} fmi2DoStep wall time: max {st['do_step_max'][name] * 1e6:.1f} us, "
+              f"p99 {st['do_step_p99'][name] * 1e6:.1f} us")
     return f
