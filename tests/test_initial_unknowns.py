@@ -1,7 +1,9 @@
 """<InitialUnknowns> carry dependencies that match what the FMUs compute at initialisation
 (without them FMI 2.0 reads "depends on every input", and OMSimulator sees an algebraic
 loop in the closed loop at initialisation)."""
-from fmpy import extract, instantiate_fmu, read_model_description
+from fmpy import read_model_description
+
+from host import Host
 
 
 def _initial_inputs(md):
@@ -27,27 +29,23 @@ def test_declared_dependencies(fmus):
             assert indices == sorted(indices)
 
 
-def _initial_outputs(fmu_path, tmp_path, v):
-    md = read_model_description(str(fmu_path))
-    vr = {var.name: var.valueReference for var in md.modelVariables}
-    fmu = instantiate_fmu(extract(str(fmu_path), str(tmp_path / f"u{v}")), md, fmi_type="CoSimulation")
+def _initial_outputs(fmu_path, v):
+    h = Host(fmu_path).enter()
+    vr = [h.vr("x"), h.vr("u")]
     try:
-        fmu.setupExperiment(startTime=0.0)
-        fmu.enterInitializationMode()
-        fmu.setReal([vr["x0"]], [1.8])
-        fmu.setReal([vr["v"]], [v])
-        in_mode = fmu.getReal([vr["x"], vr["u"]])
-        fmu.exitInitializationMode()
-        assert fmu.getReal([vr["x"], vr["u"]]) == in_mode
+        h.set(x0=1.8, v=v)
+        in_mode = h.fmu.getReal(vr)
+        h.fmu.exitInitializationMode()
+        assert h.fmu.getReal(vr) == in_mode
         return in_mode
     finally:
-        fmu.terminate()
-        fmu.freeInstance()
+        h.fmu.terminate()
+        h.free()
 
 
-def test_plant_outputs_at_initialisation_follow_the_declaration(fmus, tmp_path):
+def test_plant_outputs_at_initialisation_follow_the_declaration(fmus):
     """In initialisation mode the plant's x is the measurement of x0 whatever v is, and u
     moves with v: the declared dependencies are the FMU's behaviour."""
-    outputs = [_initial_outputs(fmus["AspiActuator"], tmp_path, v) for v in (0.0, 2.5, -4.0)]
+    outputs = [_initial_outputs(fmus["AspiActuator"], v) for v in (0.0, 2.5, -4.0)]
     assert [x for x, _u in outputs] == [1.8, 1.8, 1.8]
     assert len({u for _x, u in outputs}) == 3

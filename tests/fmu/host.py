@@ -2,7 +2,8 @@
 
 ``Host(fmu)`` is one instance created by ``aspifmu.cosim.fmu.Instance`` (the adapter the
 master uses: extraction, instantiation, logger, freeing), with fmpy's wrappers of the whole
-fmi2 API bound to it as ``.fmu``, name-based get/set, ``status()``
+fmi2 API bound to it as ``.fmu``, name-based get/set, ``enter()`` and ``init()`` (start values,
+setup, into and out of initialisation mode), ``status()``
 returning the status of a raw fmi2 call instead of raising, and ``messages`` as
 (status, category, text) tuples parsed from the adapter's log.
 

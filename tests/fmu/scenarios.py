@@ -145,12 +145,6 @@ def _ok(h, fname, *args):
     assert st == fmi2OK, (fname, st, h.messages)
 
 
-def _init(h):
-    h.fmu.setupExperiment(startTime=0.0)
-    h.fmu.enterInitializationMode()
-    h.fmu.exitInitializationMode()
-
-
 def _first(h, causality, vtype="Real", variability=None):
     for v in h.md.modelVariables:
         if v.causality == causality and v.type == vtype and (variability is None or v.variability == variability):
@@ -177,7 +171,7 @@ def seq_enter_twice(h):
 
 
 def seq_setup_experiment_after_initialization(h):
-    _init(h)
+    h.init()
     _err(h, "fmi2SetupExperiment", 0, 0.0, 0.0, 0, 0.0, msg="illegal call sequence")
 
 
@@ -188,7 +182,7 @@ def seq_get_in_instantiated(h):
 
 def seq_set_fixed_parameter_after_initialization(h):
     p = _first(h, "parameter", variability="fixed")
-    _init(h)
+    h.init()
     _err(h, "fmi2SetReal", VR(p.valueReference), 1, R(0.2),
          msg=f"fmi2SetReal: variable {p.name} (vr {p.valueReference}) is a fixed parameter and cannot be set "
              "after initialization")
@@ -196,7 +190,7 @@ def seq_set_fixed_parameter_after_initialization(h):
 
 def seq_set_integer_parameter_after_initialization(h):
     p = _first(h, "parameter", "Integer")
-    _init(h)
+    h.init()
     if p is not None:
         _err(h, "fmi2SetInteger", VR(p.valueReference), 1, I(4), msg=f"{p.name} (vr {p.valueReference}) is a fixed")
 
@@ -210,10 +204,10 @@ def seq_set_an_output(h):
 def seq_unknown_value_references(h):
     _err(h, "fmi2SetReal", VR(9999), 1, R(1.0), msg="unknown value reference 9999")
     h.fmu.reset()
-    _init(h)
+    h.init()
     _err(h, "fmi2GetReal", VR(1023), 1, R(), msg="unknown value reference 1023")
     h.fmu.reset()
-    _init(h)
+    h.init()
     _err(h, "fmi2GetBoolean", VR(1000), 1, I(), msg="no Boolean variable has it")
     # the one unknown reference after a known one (the get reads as it checks)
     out = _first(h, "output")
@@ -228,7 +222,7 @@ def seq_unknown_value_references(h):
 
 
 def seq_strings(h):
-    _init(h)
+    h.init()
     _ok(h, "fmi2GetString", None, 0, None)
     _err(h, "fmi2GetString", VR(0), 1, (ctypes.c_char_p * 1)(), msg="no String variables")
     h.fmu.reset()
@@ -240,7 +234,7 @@ def seq_a_refused_set_changes_nothing(h):
     _err(h, "fmi2SetReal", (ctypes.c_uint * 2)(p.valueReference, out.valueReference), 2,
          (ctypes.c_double * 2)(float(p.start) * 3 + 1, 1.0))
     h.fmu.reset()
-    _init(h)
+    h.init()
     assert h.get(p.name) == float(p.start)
 
 
@@ -249,34 +243,34 @@ def seq_wrong_times_and_steps(h):
                        (0.0, 0.0, "communicationStepSize = 0"), (0.0, math.nan, "communicationStepSize = nan"),
                        (math.inf, 0.1, "differs"), (0.0, math.inf, "communicationStepSize = inf")]:
         h.fmu.reset()
-        _init(h)
+        h.init()
         _err(h, "fmi2DoStep", t, dt, 1, msg=msg)
 
 
 def seq_terminate(h):
     _err(h, "fmi2Terminate", msg="illegal call sequence")
     h.fmu.reset()
-    _init(h)
+    h.init()
     _ok(h, "fmi2Terminate")
     _err(h, "fmi2Terminate", msg="fmi2Terminate: illegal call")
     h.fmu.reset()
-    _init(h)
+    h.init()
     h.fmu.terminate()
     _err(h, "fmi2DoStep", 0.0, 0.1, 1, msg="illegal call sequence")
 
 
 def seq_cancel_step_and_derivatives(h):
-    _init(h)
+    h.init()
     _err(h, "fmi2CancelStep", msg="fmi2CancelStep: illegal call sequence (called in state StepComplete; "
                                   "allowed in: none of this FMU's states)")
     h.fmu.reset()
-    _init(h)
+    h.init()
     _err(h, "fmi2SetRealInputDerivatives", VR(0), 1, I(1), R(1.0), msg="canInterpolateInputs = false")
     h.fmu.reset()
-    _init(h)
+    h.init()
     _err(h, "fmi2GetRealOutputDerivatives", VR(0), 1, I(1), R(), msg="maxOutputDerivativeOrder = 0")
     h.fmu.reset()
-    _init(h)
+    h.init()
     _err(h, "fmi2GetDirectionalDerivative", VR(0), 1, VR(0), 1, R(1.0), R(), msg="providesDirectionalDerivative")
     h.fmu.reset()
     _err(h, "fmi2GetDirectionalDerivative", VR(0), 1, VR(0), 1, R(1.0), R(), msg="illegal call sequence")
@@ -290,13 +284,13 @@ def seq_error_state_then_reset_recovers(h):
     _err(h, "fmi2DoStep", 0.0, 0.1, 1)
     _err(h, "fmi2EnterInitializationMode", msg="called in state Error")
     _ok(h, "fmi2Reset")
-    _init(h)
+    h.init()
     h.fmu.doStep(0.0, 0.1)
 
 
 def seq_freed_stale_and_foreign_states(h):
     from fmpy.fmi2 import fmi2FMUstate
-    _init(h)
+    h.init()
     st = h.fmu.getFMUstate()
     stale = fmi2FMUstate(st.value)
     _ok(h, "fmi2FreeFMUstate", ctypes.byref(st))
@@ -308,7 +302,7 @@ def seq_freed_stale_and_foreign_states(h):
     _err(h, "fmi2SerializedFMUstateSize", stale, ctypes.byref(ctypes.c_size_t()))
     _err(h, "fmi2SerializeFMUstate", stale, ctypes.create_string_buffer(4096), 4096)
     h.fmu.reset()
-    _init(h)
+    h.init()
     other = Host(h.model.path, name="other")
     foreign = other.fmu.getFMUstate()
     _err(h, "fmi2SetFMUstate", foreign, msg="not an FMU state of this instance")
@@ -316,7 +310,7 @@ def seq_freed_stale_and_foreign_states(h):
 
 
 def seq_serialize_into_a_short_buffer(h):
-    _init(h)
+    h.init()
     st = h.fmu.getFMUstate()
     n = ctypes.c_size_t()
     h.fmu.fmi2SerializedFMUstateSize(h.c, st, ctypes.byref(n))
@@ -325,15 +319,15 @@ def seq_serialize_into_a_short_buffer(h):
 
 def seq_null_arrays_and_pointers(h):
     from fmpy.fmi2 import fmi2FMUstate
-    _init(h)
+    h.init()
     _err(h, "fmi2GetReal", None, 1, None, msg="NULL")
     for fname, args in [("fmi2SetReal", (VR(0), 1, None)), ("fmi2GetFMUstate", (None,)), ("fmi2FreeFMUstate", (None,)),
                         ("fmi2GetStatus", (0, None)), ("fmi2GetRealStatus", (2, None))]:
         h.fmu.reset()
-        _init(h)
+        h.init()
         _err(h, fname, *args)
     h.fmu.reset()
-    _init(h)
+    h.init()
     st = h.fmu.getFMUstate()
     _err(h, "fmi2SerializedFMUstateSize", st, None)
     _err(h, "fmi2SerializeFMUstate", st, None, 1000)

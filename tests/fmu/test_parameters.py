@@ -121,9 +121,7 @@ def test_every_start_value_is_refused_by_its_name_or_accepted_for_good(fmus, mod
     for name, kind, value in all_cases:
         h = Host(fmus[model_id])
         try:
-            h.set(**{name: value})
-            h.fmu.setupExperiment(startTime=0.0)
-            h.fmu.enterInitializationMode()
+            h.enter(**{name: value})
             status = h.status("fmi2ExitInitializationMode")
             reason = expected_valid(model_id, name, kind)
             if status == fmi2Error:
@@ -158,10 +156,7 @@ def test_every_start_value_is_refused_by_its_name_or_accepted_for_good(fmus, mod
     (CTRL, {"p0": 1e300, "vMax": 6.0}, ["p0"]),  # a model that overflows inside the current limits
 ])
 def test_messages_name_the_variable_to_change(fmus, model_id, start, names):
-    h = Host(fmus[model_id])
-    h.set(**start)
-    h.fmu.setupExperiment(startTime=0.0)
-    h.fmu.enterInitializationMode()
+    h = Host(fmus[model_id]).enter(**start)
     assert h.status("fmi2ExitInitializationMode") == fmi2Error
     text = h.last_error()
     for name in names:
