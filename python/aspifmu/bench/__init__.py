@@ -4,8 +4,8 @@ Prints, measured in one run with one timer (``time.perf_counter``, or the same m
 clock inside C) and the minimum of the same number of runs for every contestant:
 
 * the co-simulation of the README's 45 s closed loop at h = 1e-3 and 1e-4 s, per macro
-  step: a C loop compiled now from ``cloop.c`` (the floor: the same fmi2 calls, every
-  output recorded), ``aspifmu.cosim.simulate`` (its stepping loop, ``stats["loop_time"]``,
+  step: a C loop compiled now from ``cloop.c`` over ``fmi2_loop.c`` (the floor: the same
+  fmi2 calls, every output recorded), ``aspifmu.cosim.simulate`` (its stepping loop, ``stats["loop_time"]``,
   and the whole call), its Python reference loop, and a plain fmpy ``FMU2Slave`` loop;
   with the ratios and how much faster than real time the run is;
 * paced runs, ``simulate(..., realtime=True)``, 2 s at 1 kHz, with the default ``spin``

@@ -1,4 +1,5 @@
-"""The C floor: ``cloop.c`` compiled at benchmark time and run through ctypes on the
+"""The C floor: ``cloop.c`` and the closed loop it runs (``fmi2_loop.c``, the loop of
+every C host of the project) compiled at benchmark time and run through ctypes on the
 README's closed loop, making the fmi2 calls ``aspifmu.cosim`` makes and recording every
 output; its loop time is measured in C with the monotonic clock."""
 from __future__ import annotations
@@ -11,12 +12,17 @@ from typing import Dict, List, Tuple
 
 import numpy as np
 
-__all__ = ["compile_cloop", "LoopSide", "run_cloop"]
+__all__ = ["LOOP_SOURCE", "compile_cloop", "LoopSide", "run_cloop"]
 
-_SOURCE = pathlib.Path(__file__).with_name("cloop.c")
+# The closed loop of every C host (fmi2_loop.h beside it): package data of aspifmu.bench
+# (pyproject.toml), so that the installed benchmark finds it; the test and tool hosts
+# compile it from here too.
+LOOP_SOURCE = pathlib.Path(__file__).with_name("fmi2_loop.c")
+_SOURCES = [LOOP_SOURCE.with_name("cloop.c"), LOOP_SOURCE]
 
 
 class _Fmu(ctypes.Structure):
+    """fmi2_loop_fmu of fmi2_loop.h."""
     _fields_ = [("library", c_char_p), ("guid", c_char_p), ("resources", c_char_p),
                 ("name", c_char_p),
                 ("n_start", c_size_t), ("start_vr", POINTER(c_uint)),
@@ -28,14 +34,14 @@ class _Fmu(ctypes.Structure):
 
 
 def compile_cloop(out_dir: str):
-    """cloop.c compiled with the project's C flags into a shared library in out_dir;
-    returns (ctypes library, None) or (None, why it could not be built)."""
+    """cloop.c and fmi2_loop.c compiled with the project's C flags into a shared library
+    in out_dir; returns (ctypes library, None) or (None, why it could not be built)."""
     import fmpy
     from ..fmubuild import fmpy_include_dir
     from ..fmubuild.compiler import native_compiler
     lib = os.path.join(out_dir, "cloop" + fmpy.sharedLibraryExtension)
     try:
-        native_compiler().shared_library([_SOURCE], [fmpy_include_dir()], lib, "cloop.c",
+        native_compiler().shared_library(_SOURCES, [fmpy_include_dir()], lib, "cloop.c",
                                          libraries=[] if os.name == "nt" else ["-ldl"])
     except RuntimeError as exc:
         return None, str(exc)[:300]
