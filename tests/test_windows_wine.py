@@ -1,4 +1,5 @@
-"""The win64 DLLs tested, not just built: a small FMI master (tests/c/closed_loop_host.c)
+"""The win64 DLLs tested, not just built: a small FMI master (tests/c/closed_loop_host.c
+over the closed loop every C host shares, ``aspifmu.bench.cloop.LOOP_SOURCE``)
 cross-compiled for Windows runs the README's closed loop under wine with the win64
 binaries of ``--platforms all``; the same program compiled for the host runs it with the
 linux64 binaries. The outputs agree to 1e-12.
@@ -17,6 +18,7 @@ import pytest
 from fmpy import read_model_description
 
 from aspifmu import fmubuild
+from aspifmu.bench.cloop import LOOP_SOURCE
 from aspifmu.fmubuild.compiler import native_compiler, zig_compiler
 
 HOST = Path(__file__).resolve().parent / "c" / "closed_loop_host.c"
@@ -72,11 +74,11 @@ def _windows_path(path: Path) -> str:
 
 def test_win64_dlls_reproduce_the_linux64_closed_loop(all_fmus, tmp_path):
     wine = _wine_or_skip()
-    include = [fmubuild.fmpy_include_dir()]
+    include = [fmubuild.fmpy_include_dir(), LOOP_SOURCE.parent]
     native_exe = tmp_path / "closed_loop_host"
-    native_compiler().executable([HOST], include, native_exe, "the native test host", ["-ldl", "-lm"])
+    native_compiler().executable([HOST, LOOP_SOURCE], include, native_exe, "the native test host", ["-ldl", "-lm"])
     windows_exe = tmp_path / "closed_loop_host.exe"
-    zig_compiler("x86_64-windows-gnu").executable([HOST], include, windows_exe, "the Windows test host")
+    zig_compiler("x86_64-windows-gnu").executable([HOST, LOOP_SOURCE], include, windows_exe, "the Windows test host")
 
     native = subprocess.run([str(native_exe)] + _arguments(all_fmus, "linux64", tmp_path),
                             capture_output=True, text=True, timeout=300)
