@@ -37,10 +37,15 @@ def build_fmu_binary(model_id: str, out: Path, extra=()) -> Path:
     return out
 
 
-def build_host(c_file: str, out: Path, extra=()) -> Path:
+def build_host(c_file: str, out: Path, extra=(), closed_loop=False) -> Path:
     """A host program of tools/ (it includes fmi2Functions.h and model.h; dlsym casts need
-    POSIX, not ISO C, so no -Wpedantic)."""
+    POSIX, not ISO C, so no -Wpedantic). ``closed_loop``: it runs the closed loop every C
+    host shares (fmi2_loop.h), compiled in from the benchmark's copy."""
     flags = [f for f in C_FLAGS if f != "-Wpedantic"]
+    loop = []
+    if closed_loop:
+        from aspifmu.bench.cloop import LOOP_SOURCE
+        loop = ["-I", LOOP_SOURCE.parent, LOOP_SOURCE]
     _run([os.environ.get("CC", "gcc"), *flags, *extra, "-I", fmu_src_dir() / "sources", "-I", fmpy_include_dir(),
-          HERE / c_file, "-o", out, "-ldl", "-lm"])
+          HERE / c_file, *loop, "-o", out, "-ldl", "-lm"])
     return out
