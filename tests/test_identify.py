@@ -182,3 +182,26 @@ def test_pi_structure_fits_the_symmetric_model_alone(excitation, lagged):
     assert pi_rep.model_error_percent > 3 * aspi_rep.model_error_percent
     with pytest.raises(ValueError, match="structure"):
         identify(v, lagged, paper.r, paper.c, structure="PI model")
+
+
+def test_blocked_qr_solves_the_tall_nnls_as_one_qr():
+    """_nnls_work's TSQR (a QR per block of rows, then of the stacked triangles) gives
+    one Householder QR's triangle up to row signs, and the NNLS solution of the whole
+    problem, with a weight at its bound and one of either sign."""
+    from scipy.linalg import lapack
+    from scipy.optimize import nnls
+    from aspifmu.fitting import _QR_BLOCK, _nnls_work, _triangle
+    rng = np.random.default_rng(11)
+    n = 3 * _QR_BLOCK + 123
+    A = rng.standard_normal((n, 5))
+    b = A @ np.array([1.0, 0.5, 0.0, 2.0, -0.7]) + 0.1 * rng.standard_normal(n) - 0.3 * A[:, 2]
+    M = np.asfortranarray(np.column_stack([A, b]))
+    one = np.triu(lapack.dgeqrf(M.copy(order="F"))[0][:6])
+    np.testing.assert_allclose(np.abs(_triangle(M.copy(order="F"))), np.abs(one),
+                               rtol=1e-12, atol=1e-12 * np.abs(one).max())
+    y, residual = _nnls_work(M.copy(order="F"), free=4)
+    y_ref, residual_ref = nnls(np.column_stack([A, -A[:, 4]]), b)
+    y_ref[4] -= y_ref[5]
+    np.testing.assert_allclose(y, y_ref[:5], rtol=1e-10, atol=1e-12)
+    assert y[2] == 0.0 and y[4] < 0.0
+    assert residual == pytest.approx(residual_ref, rel=1e-10)

@@ -33,6 +33,7 @@ __all__ = ["identify", "IdentificationReport", "DEFAULT_R1", "DEFAULT_P0_MIN"]
 
 DEFAULT_R1 = 100.0
 DEFAULT_P0_MIN = 1e-6
+_QR_BLOCK = 8192   # rows per block of the tall QR (a block of 15 columns is 1 MB)
 
 
 @dataclass
@@ -80,20 +81,36 @@ class IdentificationReport:
         return getattr(self, key)
 
 
+def _qr_r(M: np.ndarray, overwrite: bool) -> np.ndarray:
+    """The upper triangle of LAPACK dgeqrf's QR of M (its first min(rows, columns) rows)."""
+    qr, _tau, _work, info = lapack.dgeqrf(M, overwrite_a=int(overwrite))
+    if info != 0:
+        raise RuntimeError(f"identify: LAPACK dgeqrf failed (info = {info})")
+    return np.triu(qr[:M.shape[1]])
+
+
+def _triangle(M: np.ndarray) -> np.ndarray:
+    """R of M = Q R (M tall, F order, overwritten when it is one block), by a QR of each
+    block of _QR_BLOCK rows and one of their stacked triangles (TSQR): the blocks stay in
+    cache, which one QR of the whole matrix does not; the R is that of one Householder
+    QR up to the signs of its rows, which a least-squares problem does not see."""
+    if M.shape[0] <= 2 * _QR_BLOCK:
+        return _qr_r(M, True)
+    parts = [_qr_r(M[i:i + _QR_BLOCK], False) for i in range(0, M.shape[0], _QR_BLOCK)]
+    return _qr_r(np.asfortranarray(np.vstack(parts)), True)
+
+
 def _nnls_work(M: np.ndarray, free: Optional[int] = None) -> Tuple[np.ndarray, float]:
     """min ||A y - b|| over y >= 0 for the F-ordered work matrix M = [A | b] (overwritten).
 
-    A Householder QR of M (LAPACK dgeqrf) reduces the tall problem to a small square one,
+    A Householder QR of M (_triangle) reduces the tall problem to a small square one,
     [R | Q^T b], on which scipy's NNLS runs; the last diagonal entry of R is the part of
     b no combination of columns can reach. Columns are scaled to unit norm in the small
     system (norms are those of A, since Q is orthogonal), which keeps y >= 0. The
     coefficient of column `free` may take either sign (a +-column pair in the NNLS).
     Returns (y, residual norm)."""
     k = M.shape[1] - 1
-    qr, _tau, _work, info = lapack.dgeqrf(M, overwrite_a=1)
-    if info != 0:
-        raise RuntimeError(f"identify: LAPACK dgeqrf failed (info = {info})")
-    R = np.triu(qr[:k + 1, :k + 1])
+    R = _triangle(M)
     Rk, qb, tail = R[:k, :k], R[:k, k], R[k, k]
     if free is not None:
         Rk = np.column_stack([Rk, -Rk[:, free]])
