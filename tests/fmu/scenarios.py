@@ -211,12 +211,9 @@ def seq_unknown_value_references(h):
     _err(h, "fmi2GetBoolean", VR(1000), 1, I(), msg="no Boolean variable has it")
     # the one unknown reference after a known one (the get reads as it checks)
     out = _first(h, "output")
-    for state in ("initialization mode", "stepping"):
+    for enter in (h.enter, h.init):   # in Initialization Mode, then stepping
         h.fmu.reset()
-        h.fmu.setupExperiment(startTime=0.0)
-        h.fmu.enterInitializationMode()
-        if state == "stepping":
-            h.fmu.exitInitializationMode()
+        enter()
         _err(h, "fmi2GetReal", (ctypes.c_uint * 3)(out.valueReference, 1023, out.valueReference), 3,
              (ctypes.c_double * 3)(), msg="unknown value reference 1023")
 
