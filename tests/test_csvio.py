@@ -121,3 +121,41 @@ def test_uniform_sample_time():
         uniform_sample_time([0.0, 1.0, 3.0])
     with pytest.raises(ValueError, match="must increase"):
         uniform_sample_time([0.0, 0.0])
+
+
+def test_lab_headers_are_read_by_name_with_their_units(tmp_path):
+    """A lab's own header: the columns named by --time-col/--v-col/--x-col (with or
+    without the bracketed unit, any case), the header's units still applied."""
+    text = "Time [ms];Current [A];Displacement [mm]\n" + "".join(
+        f"{_fmt(t * 1e3, ',')};{_fmt(v, ',')};{_fmt(x * 1e-3, ',')}\n" for t, v, x in zip(T, V, X))
+    path = _write(tmp_path, text)
+    for names in (("Time", "current", "DISPLACEMENT"),
+                  ("time [ms]", "Current [A]", "Displacement [mm]")):
+        data = read_measurements(path, time_col=names[0], v_col=names[1], x_col=names[2])
+        np.testing.assert_allclose(data.time, T)
+        np.testing.assert_allclose(data.v, V)
+        np.testing.assert_allclose(data.x, X)
+    with pytest.raises(ValueError, match=r"no column 'Displacement \[um\]' \(for x\)"):
+        read_measurements(path, v_col="Current", x_col="Displacement [um]")
+
+
+def test_a_header_of_other_names_is_refused_naming_the_options(tmp_path):
+    path = _write(tmp_path, "Time [ms];Current [A];Displacement [um]\n0;1;2\n")
+    with pytest.raises(ValueError) as err:
+        read_measurements(path)
+    for part in ("Time [ms], Current [A], Displacement [um]", "--time-col", "--v-col",
+                 "--x-col"):
+        assert part in str(err.value)
+
+
+def test_quasi_static_data_need_no_time_column(tmp_path):
+    path = _write(tmp_path, "Current [mA];Displacement [um]\n" + "".join(
+        f"{_fmt(v * 1e3, ',')};{_fmt(x, ',')}\n" for v, x in zip(V, X)))
+    with pytest.raises(ValueError, match="no column 'time'"):
+        read_measurements(path, v_col="Current", x_col="Displacement")
+    data = read_measurements(path, v_col="Current", x_col="Displacement", require_time=False)
+    assert data.time is None and len(data) == V.size
+    np.testing.assert_allclose(data.v, V)
+    with pytest.raises(ValueError, match="no column 'Time'"):
+        read_measurements(path, time_col="Time", v_col="Current", x_col="Displacement",
+                          require_time=False)

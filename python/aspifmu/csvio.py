@@ -3,9 +3,14 @@
 ``read_measurements(path)`` reads a CSV whose header names the columns ``time``, ``v`` and
 ``x`` (case-insensitive; other columns are ignored), each optionally with a unit in
 brackets or parentheses: ``x [um]``, ``x [m]``, ``x [nm]``, ``v [A]``, ``v [mA]``,
-``time [s]``, ``time [ms]`` ... (table ``UNITS``). Values are converted to the model's
-units: s, A, um. The delimiter (comma, semicolon or tab) is sniffed from the header; in a
-semicolon- or tab-separated file a decimal comma is read as a decimal point.
+``time [s]``, ``time [ms]`` ... (table ``UNITS``). Columns named otherwise (a lab's
+``Time [ms];Current [A];Displacement [um]``) are given by ``time_col``, ``v_col``,
+``x_col``: a header's name with or without its bracketed unit, in any case; the unit in
+the header still applies. Values are converted to the model's units: s, A, um. The
+delimiter (comma, semicolon or tab) is sniffed from the header; in a semicolon- or
+tab-separated file a decimal comma is read as a decimal point. With
+``require_time=False`` (a quasi-static fit) a file without a time column is read too:
+``Measurements.time`` is then None.
 
 A column without a unit is taken to be in the model's unit. Data whose scale is
 implausible for that unit -- the usual sign of a unit left out of the header, such as x
@@ -54,15 +59,16 @@ class Measurements:
     """Samples in the model's units: time (s), v (A), x (um); v[k] is the current applied
     from time[k] on, x[k] the displacement measured at time[k].
 
-    units: the unit each column had in the file (the model's unit when none was given)."""
+    units: the unit each column had in the file (the model's unit when none was given).
+    time is None for a file read without a time column (quasi-static data)."""
 
-    time: np.ndarray
+    time: Optional[np.ndarray]
     v: np.ndarray
     x: np.ndarray
     units: Dict[str, str]
 
     def __len__(self) -> int:
-        return int(self.time.size)
+        return int(self.v.size)
 
 
 def _sniff(header: str) -> str:
@@ -114,9 +120,41 @@ def _check_scale(column: str, values: np.ndarray, unit_given: bool, path) -> Non
     raise ValueError(message)
 
 
-def read_measurements(path: "str | os.PathLike") -> Measurements:
+def _matches(wanted: str, raw: str) -> bool:
+    """Whether the header column ``raw`` is the one named ``wanted``: the same name in any
+    case, and the same unit when ``wanted`` gives one."""
+    name, unit = _column(wanted, None)
+    have, have_unit = _column(raw, None)
+    return name == have and (unit is None or unit.lower() == (have_unit or "").lower())
+
+
+def _locate(header, wanted: Dict[str, str], path) -> Dict[str, "tuple[int, Optional[str]]"]:
+    """role -> (column index, unit in the header) for each role whose column is found;
+    ValueError for a column named twice."""
+    columns: Dict[str, "tuple[int, Optional[str]]"] = {}
+    for role, name in wanted.items():
+        hits = [j for j, raw in enumerate(header) if _matches(name, raw)]
+        if len(hits) > 1:
+            raise ValueError(f"{path}: column {name!r} appears twice in the header")
+        if hits:
+            columns[role] = (hits[0], _column(header[hits[0]], path)[1])
+    return columns
+
+
+def read_measurements(path: "str | os.PathLike", *, time_col: Optional[str] = None,
+                      v_col: Optional[str] = None, x_col: Optional[str] = None,
+                      require_time: bool = True) -> Measurements:
     """Read (time, v, x) from the CSV at ``path`` (module docstring); ValueError naming
-    the column or row to fix."""
+    the column or row to fix.
+
+    Parameters
+    ----------
+    time_col, v_col, x_col : str, optional
+        The header's name of each column when it is not time, v, x (with or without its
+        bracketed unit, any case), e.g. ``"Current"`` for ``Current [A]``.
+    require_time : bool
+        False: a file without a time column is read (time None), for a quasi-static fit.
+    """
     with open(path, encoding="utf-8-sig", newline="") as fh:
         text = fh.read()
     lines = text.splitlines()
@@ -124,19 +162,20 @@ def read_measurements(path: "str | os.PathLike") -> Measurements:
         raise ValueError(f"{path}: empty file; expected a header row naming time, v, x")
     delim = _sniff(lines[0])
     header = next(csv.reader([lines[0]], delimiter=delim))
-    columns: Dict[str, "tuple[int, Optional[str]]"] = {}
-    for j, raw in enumerate(header):
-        name, unit = _column(raw, path)
-        if name in UNITS:
-            if name in columns:
-                raise ValueError(f"{path}: column {name!r} appears twice in the header")
-            columns[name] = (j, unit)
-    missing = [n for n in UNITS if n not in columns]
+    wanted = {"time": time_col or "time", "v": v_col or "v", "x": x_col or "x"}
+    columns = _locate(header, wanted, path)
+    optional = () if require_time or time_col is not None else ("time",)
+    missing = [n for n in UNITS if n not in columns and n not in optional]
     if missing:
-        raise ValueError(f"{path}: no column {missing[0]!r} in the header "
-                         f"({delim!r}-separated: {', '.join(h.strip() for h in header)}); "
-                         "the header must name time, v, x (any case, optional unit as in "
-                         "'x [um]')")
+        role = missing[0]
+        what = repr(wanted[role]) + ("" if wanted[role] == role else f" (for {role})")
+        raise ValueError(f"{path}: no column {what} in the header ({delim!r}-separated: "
+                         f"{', '.join(h.strip() for h in header)}); name the columns time, "
+                         "v, x (any case, optional unit as in 'x [um]') or say which is which "
+                         "with --time-col, --v-col, --x-col (read_measurements(time_col=..., "
+                         "v_col=..., x_col=...)); quasi-static data need no time column "
+                         "(--quasi-static)")
+    columns = {role: columns[role] for role in UNITS if role in columns}
     decimal_comma = delim != ","
     rows = []
     for k, line in enumerate(lines[1:], start=2):
@@ -150,8 +189,8 @@ def read_measurements(path: "str | os.PathLike") -> Measurements:
             rows.append([float(fields[j].strip().replace(",", ".") if decimal_comma
                                else fields[j]) for j, _ in columns.values()])
         except ValueError:
-            raise ValueError(f"{path}: line {k}: not a number in columns time, v, x: "
-                             f"{line.strip()!r}") from None
+            raise ValueError(f"{path}: line {k}: not a number in columns "
+                             f"{', '.join(columns)}: {line.strip()!r}") from None
     if not rows:
         raise ValueError(f"{path}: no data rows after the header")
     data = np.array(rows, dtype=np.float64)
@@ -159,7 +198,7 @@ def read_measurements(path: "str | os.PathLike") -> Measurements:
     if bad.size:
         k, j = bad[0]
         raise ValueError(f"{path}: data row {k + 1}: column {list(columns)[j]!r} is not finite")
-    out, units = {}, {}
+    out, units = {"time": None}, {}
     for j, (name, (_col, unit)) in enumerate(columns.items()):
         out[name] = data[:, j] * _factor(name, unit, path)
         units[name] = unit if unit is not None else _MODEL_UNIT[name]

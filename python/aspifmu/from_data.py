@@ -69,13 +69,16 @@ def fit_actuator(data: Measurements, r: Optional[Sequence[float]] = None,
     return params, rep
 
 
-def fit_csv(path: "str | os.PathLike", **kwargs) -> Tuple[ActuatorParameters,
-                                                          IdentificationReport]:
-    """read_measurements(path) then fit_actuator; warnings raised while reading are
-    re-issued and recorded in the file's fit summary."""
+def fit_csv(path: "str | os.PathLike", *, time_col: Optional[str] = None,
+            v_col: Optional[str] = None, x_col: Optional[str] = None,
+            **kwargs) -> Tuple[ActuatorParameters, IdentificationReport]:
+    """read_measurements(path, time_col=..., v_col=..., x_col=...) then fit_actuator; a
+    quasi-static fit needs no time column. Warnings raised while reading are re-issued
+    and recorded in the file's fit summary."""
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        data = read_measurements(path)
+        data = read_measurements(path, time_col=time_col, v_col=v_col, x_col=x_col,
+                                 require_time=not kwargs.get("quasi_static", False))
     for w in caught:
         warnings.warn(w.message, w.category, stacklevel=2)
     return fit_actuator(data, source=os.path.basename(os.fspath(path)),

@@ -5,7 +5,8 @@ parameter file.
 DATA.csv has a header row naming the columns time, v and x in any case, each with an
 optional unit (``x [um]``, ``x [m]``, ``x [nm]``, ``v [A]``, ``v [mA]``, ``time [s]``,
 ``time [ms]``; aspifmu.csvio), separated by commas, semicolons or tabs; other columns are
-ignored. v[k] is the current applied from time[k] on, x[k] the displacement measured at
+ignored; columns named otherwise are given by --time-col, --v-col, --x-col (a header's
+name with or without its unit, any case). v[k] is the current applied from time[k] on, x[k] the displacement measured at
 time[k]. The sample time is taken from the time column (must be uniform) and the time
 constant tau is identified with the weights, unless --quasi-static. Thresholds r and
 slopes c not given are chosen from the measured current range (aspifmu.structure). Writes
@@ -34,7 +35,14 @@ def add_parser(subparsers):
     i.add_argument("--out", default="params.json", help="parameter file (default: params.json)")
     i.add_argument("--report", default=None, help="also write the fit report as JSON here")
     i.add_argument("--quasi-static", action="store_true",
-                   help="fit without dynamics (ignore the sample time; no tau)")
+                   help="fit without dynamics (ignore the sample time; no tau; the file "
+                   "needs no time column)")
+    for role, example in (("time", "'Time [ms]' or Time"), ("v", "Current"),
+                          ("x", "Displacement")):
+        i.add_argument(f"--{role}-col", default=None, metavar="NAME",
+                       help=f"the header's name of the {role} column when it is not "
+                       f"'{role}' (with or without its bracketed unit, any case; the unit "
+                       f"still applies), e.g. {example}")
     i.add_argument("--r", type=float, nargs="+", default=None,
                    help="play thresholds r_1..r_n in A (default: chosen from the current range)")
     i.add_argument("--c", type=float, nargs="+", default=None,
@@ -51,6 +59,7 @@ def run(args):
     from ..structure import DEFAULT_N_PLAY
 
     params, rep = fit_csv(args.data, r=args.r, c=args.c, quasi_static=args.quasi_static,
+                          time_col=args.time_col, v_col=args.v_col, x_col=args.x_col,
                           n_play=DEFAULT_N_PLAY if args.n_play is None else args.n_play)
     out = Path(args.out)
     params.save(out)
