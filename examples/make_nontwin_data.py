@@ -19,7 +19,6 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
-
 from aspifmu import AspiParameters, start_values
 from aspifmu.cosim import System, simulate
 from aspifmu.csvio import write_measurements

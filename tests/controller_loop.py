@@ -16,7 +16,6 @@ from __future__ import annotations
 import ctypes
 
 import numpy as np
-
 from host import Host, fmi2Warning
 
 CTRL, ACT = "AspiController", "AspiActuator"

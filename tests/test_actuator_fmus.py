@@ -8,8 +8,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from fmpy import read_model_description
-
 from aspifmu import AspiParameters, start_values
 from aspifmu.csvio import read_measurements
 from aspifmu.experiments.closed_loop import run_loop
@@ -18,6 +16,7 @@ from aspifmu.fmubuild.actuator import build_actuator_fmus
 from aspifmu.fmubuild.defaults import HEADER_NAME, PAPER, defaults_header
 from aspifmu.from_data import fit_actuator
 from aspifmu.reference import Sine
+from fmpy import read_model_description
 from host import Host
 from rebuild import rebuild_from_sources
 

@@ -7,11 +7,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
-from aspifmu.paramfile import ActuatorParameters
 from aspifmu.cli import main
 from aspifmu.cosim import read_csv, write_csv
 from aspifmu.experiments import identification
+from aspifmu.paramfile import ActuatorParameters
 
 
 @pytest.fixture(scope="module")
@@ -57,7 +56,7 @@ def _claims_table(report):
             break
         rows.append([c.strip() for c in ln.strip().strip("|").split(" | ")])
     header = rows[0]
-    return [dict(zip(header, r)) for r in rows[2:]]
+    return [dict(zip(header, r, strict=False)) for r in rows[2:]]
 
 
 def _number_after(word, text):

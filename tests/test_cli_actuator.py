@@ -2,13 +2,11 @@
 --fmus / --params / --plant-params / --controller-params / --preset."""
 from pathlib import Path
 
-import numpy as np
 import pytest
-from fmpy import read_model_description
-
 from aspifmu.cli import main
 from aspifmu.cosim import read_csv
 from aspifmu.paramfile import ActuatorParameters
+from fmpy import read_model_description
 
 DATA = Path(__file__).resolve().parent.parent / "examples" / "data" / "nontwin.csv"
 

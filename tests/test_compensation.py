@@ -1,7 +1,6 @@
 """The analytic compensation error of docs/model.md §5 against simulation."""
 import numpy as np
 import pytest
-
 from aspifmu import AspiParameters, compensation_error, hysteresis, paper_parameters
 
 

@@ -4,7 +4,6 @@ the saturated flag, anti-windup, one warning per episode, no chatter, and the wa
 (logStatusWarning, fmi2DoStep returns fmi2OK)."""
 import numpy as np
 import pytest
-
 from controller_loop import run_loop
 
 PLATEAU = 5.0
@@ -93,7 +92,7 @@ def fast_sine(fmus, v_max, T=20.0):
 def episodes(flag):
     """(start, stop) index pairs of the runs of True."""
     d = np.diff(np.concatenate([[0], flag.astype(int), [0]]))
-    return list(zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1)))
+    return list(zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1), strict=False))
 
 
 @pytest.mark.parametrize("v_max", [6.0, 5.0])

@@ -5,7 +5,6 @@ import math
 
 import numpy as np
 import pytest
-
 from controller_loop import CTRL, run_loop, sign_change_fraction, sine
 from host import Host
 

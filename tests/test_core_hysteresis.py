@@ -1,9 +1,8 @@
 """The C core's operators and ASPI model through aspifmu._core: invariants, the analytic
 PI inverse against the paper's printed numbers, and the left asymmetry of Fig. 9."""
+import aspifmu
 import numpy as np
 import pytest
-
-import aspifmu
 from aspifmu import AspiParameters, _core, hysteresis, paper_parameters, pi_inverse, pi_operator
 
 

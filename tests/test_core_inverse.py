@@ -1,10 +1,7 @@
 """The exact per-step ASPI inverse (docs/model.md §4) through aspifmu.inverse_hysteresis."""
 import numpy as np
 import pytest
-
-from aspifmu import (AspiParameters, hysteresis, inverse_hysteresis, inverse_hysteresis_detail,
-                     paper_parameters)
-from aspifmu import _core
+from aspifmu import AspiParameters, _core, hysteresis, inverse_hysteresis, inverse_hysteresis_detail, paper_parameters
 from aspifmu.operators import INV_ABOVE, INV_BELOW, INV_EXACT
 
 V_MIN, V_MAX = -6.0, 6.0

@@ -5,11 +5,10 @@ import os
 
 import numpy as np
 import pytest
-from scipy.linalg import expm
-
 from aspifmu import cosim
 from aspifmu.cosim import FMUError, System, open_instances, simulate
 from aspifmu.cosim.ordering import order_nodes
+from scipy.linalg import expm
 
 P0, TAU = 0.8, 0.05
 LINEAR = {"nPlay": 0, "nShift": 0, "g1": 0.0, "g2": 0.0, "p0": P0, "tau": TAU}

@@ -6,7 +6,6 @@ import tracemalloc
 
 import numpy as np
 import pytest
-
 from aspifmu.cosim import FMUError, System, open_instances, simulate
 from aspifmu.cosim.inputs import input_values
 from aspifmu.cosim.master import memory_per_step

@@ -4,7 +4,6 @@ import warnings
 
 import numpy as np
 import pytest
-
 from aspifmu.csvio import read_measurements, uniform_sample_time, write_measurements
 
 T = np.array([0.0, 0.001, 0.002, 0.003])
@@ -20,7 +19,7 @@ def _write(tmp_path, text, name="data.csv"):
 
 def _rows(scale_t, scale_v, scale_x):
     return "".join(",".join(_fmt(val, ".") for val in (t * scale_t, v * scale_v, x * scale_x))
-                   + "\n" for t, v, x in zip(T, V, X))
+                   + "\n" for t, v, x in zip(T, V, X, strict=False))
 
 
 def _fmt(val, decimal):
@@ -48,7 +47,7 @@ def test_units_and_case_are_converted_to_s_A_um(tmp_path, header, scales):
 def test_delimiter_is_sniffed(tmp_path, delim, decimal):
     header = delim.join(["other", "x [um]", "v [A]", "time [s]"])
     body = "".join(delim.join(["7", _fmt(x, decimal), _fmt(v, decimal), _fmt(t, decimal)]) + "\n"
-                   for t, v, x in zip(T, V, X))
+                   for t, v, x in zip(T, V, X, strict=False))
     data = read_measurements(_write(tmp_path, header + "\n" + body))
     np.testing.assert_array_equal(data.x, X)
     np.testing.assert_array_equal(data.v, V)

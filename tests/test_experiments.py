@@ -2,11 +2,19 @@
 one must show (the same claims the report holds them to)."""
 import numpy as np
 import pytest
-
 from aspifmu import AspiParameters, paper_parameters
 from aspifmu.cosim import open_instances
-from aspifmu.experiments import (Kind, Run, closed_loop, comparison, compensation, datasets,
-                                 identification, loops, pi_versus_aspi)
+from aspifmu.experiments import (
+    Kind,
+    Run,
+    closed_loop,
+    comparison,
+    compensation,
+    datasets,
+    identification,
+    loops,
+    pi_versus_aspi,
+)
 
 
 @pytest.fixture(scope="module")

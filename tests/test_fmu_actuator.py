@@ -11,10 +11,9 @@ import ctypes
 import math
 import threading
 
+import aspifmu
 import numpy as np
 import pytest
-
-import aspifmu
 from aspifmu import _core, fmubuild
 from host import Host, fmi2Error
 

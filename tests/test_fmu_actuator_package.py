@@ -7,13 +7,12 @@ import sys
 import zipfile
 from pathlib import Path
 
+import aspifmu
 import numpy as np
 import pytest
+from aspifmu import fmubuild
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
-
-import aspifmu
-from aspifmu import fmubuild
 from host import run_in_child
 from rebuild import rebuild_from_sources
 
@@ -59,7 +58,8 @@ def test_committed_model_description_equals_generated(act):
     committed = (REPO / "fmu_src" / ACT / "modelDescription.xml").read_text(encoding="utf-8")
     with zipfile.ZipFile(act) as zf:
         generated = zf.read("modelDescription.xml").decode("utf-8")
-    assert committed == generated, "fmu_src/AspiActuator/modelDescription.xml is stale: run python build.py --update-sources"
+    assert committed == generated, (
+        "fmu_src/AspiActuator/modelDescription.xml is stale: run python build.py --update-sources")
 
 
 # value references are part of the public interface: importing tools bind to them

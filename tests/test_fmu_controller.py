@@ -8,9 +8,8 @@ import math
 
 import numpy as np
 import pytest
-from fmpy import read_model_description
-
 from controller_loop import CTRL, CTRL_OUTPUTS, V_LIMIT, Loop, run_loop, sine
+from fmpy import read_model_description
 from host import Host, fmi2Error, fmi2Warning
 
 # ------------------------------------------------------------------ mode 0 -----

@@ -3,9 +3,8 @@ committed modelDescription.xml is the generated one, its sources/ rebuild it bit
 and its documentation lists every deviation from the paper. The controller's behaviour is
 tested in test_fmu_controller.py."""
 import pytest
-from fmpy import read_model_description
-
 from controller_loop import ACT, CTRL, CTRL_OUTPUTS
+from fmpy import read_model_description
 from host import run_in_child
 from rebuild import rebuild_from_sources
 
@@ -49,7 +48,8 @@ def test_committed_model_description_is_the_generated_one(fmus):
         generated = zf.read("modelDescription.xml").decode("utf-8")
         doc = zf.read("documentation/index.html").decode("utf-8")
         names = set(zf.namelist())
-    assert committed == generated, "fmu_src/AspiController/modelDescription.xml is stale: run python build.py --update-sources"
+    assert committed == generated, (
+        "fmu_src/AspiController/modelDescription.xml is stale: run python build.py --update-sources")
     assert "Deviations from the paper" in doc and "Worst case" in doc
     assert {"sources/ppc.c", "sources/ppc.h", "sources/model.c", "sources/inverse.c"} <= names
 

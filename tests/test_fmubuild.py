@@ -5,7 +5,6 @@ import shutil
 from pathlib import Path
 
 import pytest
-
 from aspifmu import fmubuild
 
 ACT = "AspiActuator"

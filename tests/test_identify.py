@@ -6,7 +6,6 @@ actuator FMU's convention); the sensor (quantisation and Gaussian noise) is appl
 numpy, as a capacitive sensor would act on the displacement."""
 import numpy as np
 import pytest
-
 from aspifmu import _core, hysteresis, identify, paper_parameters
 
 DT = 1e-3
@@ -188,9 +187,9 @@ def test_blocked_qr_solves_the_tall_nnls_as_one_qr():
     """_nnls_work's TSQR (a QR per block of rows, then of the stacked triangles) gives
     one Householder QR's triangle up to row signs, and the NNLS solution of the whole
     problem, with a weight at its bound and one of either sign."""
+    from aspifmu.fitting import _QR_BLOCK, _nnls_work, _triangle
     from scipy.linalg import lapack
     from scipy.optimize import nnls
-    from aspifmu.fitting import _QR_BLOCK, _nnls_work, _triangle
     rng = np.random.default_rng(11)
     n = 3 * _QR_BLOCK + 123
     A = rng.standard_normal((n, 5))

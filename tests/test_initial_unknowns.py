@@ -2,7 +2,6 @@
 (without them FMI 2.0 reads "depends on every input", and OMSimulator sees an algebraic
 loop in the closed loop at initialisation)."""
 from fmpy import read_model_description
-
 from host import Host
 
 

@@ -6,9 +6,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
-from aspifmu import AspiParameters, paper_parameters, start_values
-from aspifmu.csvio import Measurements, read_measurements
+from aspifmu import paper_parameters, start_values
+from aspifmu.csvio import read_measurements
 from aspifmu.from_data import fit_actuator, fit_csv
 from aspifmu.paramfile import ActuatorParameters, monotone_limit, nice_step
 from aspifmu.structure import LEFT_SLOPES, RIGHT_SLOPES, structure_for_range

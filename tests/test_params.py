@@ -2,10 +2,9 @@
 import dataclasses
 import json
 
+import aspifmu
 import numpy as np
 import pytest
-
-import aspifmu
 from aspifmu import AspiParameters, paper_parameters, start_values
 from aspifmu.params import MAX_PLAY, MAX_SHIFT
 

@@ -8,13 +8,11 @@ import hashlib
 import re
 import struct
 import zipfile
-from pathlib import Path
 
 import lief
 import pytest
-from fmpy.validation import validate_fmu
-
 from aspifmu import fmubuild
+from fmpy.validation import validate_fmu
 
 # Symbols a linker defines in every shared library it writes, whatever the sources say.
 ELF_LINKER_DEFINED = {"_init", "_fini", "_edata", "_end", "__bss_start"}

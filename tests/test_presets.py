@@ -4,7 +4,6 @@ import json
 
 import numpy as np
 import pytest
-
 from aspifmu import presets
 from aspifmu.experiments import closed_loop
 from aspifmu.reference import Sine, Steps, reference_from_dict

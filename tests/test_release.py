@@ -11,12 +11,11 @@ import tomllib
 import zipfile
 from pathlib import Path
 
-import pytest
-from fmpy.validation import validate_fmu
-
 import aspifmu
+import pytest
 from aspifmu.cli import main
 from aspifmu.fmubuild import metadata
+from fmpy.validation import validate_fmu
 
 ROOT = Path(__file__).resolve().parent.parent
 PYPROJECT = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))

@@ -5,10 +5,9 @@ model= -> controller_params= and the option simulate --model -> --controller-par
 import importlib
 from pathlib import Path
 
+import aspifmu
 import numpy as np
 import pytest
-
-import aspifmu
 from aspifmu import _core, fitting, operators, paper_parameters
 from aspifmu.cli import main
 from aspifmu.cosim import read_csv

@@ -2,7 +2,6 @@
 and that the report only lays out what the experiments hand it."""
 import numpy as np
 import pytest
-
 from aspifmu import report
 from aspifmu.experiments import ASSUMPTIONS, Claim, ExperimentResult, Figure, Kind, Run, Table
 
@@ -11,7 +10,7 @@ def _rows(md):
     lines = [ln for ln in md.splitlines() if ln.startswith("| ") and not ln.startswith("|---")]
     cells = [[c.strip() for c in ln.strip("|").split(" | ")] for ln in lines]
     header = cells[0]
-    return [dict(zip(header, row)) for row in cells[1:]]
+    return [dict(zip(header, row, strict=False)) for row in cells[1:]]
 
 
 def test_a_hardware_value_cannot_be_held_and_a_paper_value_needs_a_verdict():

@@ -7,15 +7,14 @@ import zipfile
 
 import numpy as np
 import pytest
-from fmpy import read_model_description
-from fmpy.ssp.ssd import read_ssd, validate_tree
-from lxml import etree
-
 from aspifmu import presets
 from aspifmu.cli import main
 from aspifmu.cosim import System, simulate
 from aspifmu.cosim.ssp import simulate_ssp, ssp_experiment
 from aspifmu.ssp import CONNECTIONS, component_start_values, write_ssp
+from fmpy import read_model_description
+from fmpy.ssp.ssd import read_ssd, validate_tree
+from lxml import etree
 
 STOP = 2.0  # s of the paper's 45: enough for the loop to act, short enough for the suite
 

@@ -5,7 +5,6 @@ import math
 
 import numpy as np
 import pytest
-
 from aspifmu import _core, hysteresis, identify, paper_parameters
 from aspifmu.tau_search import DynamicFit
 
@@ -124,8 +123,8 @@ def qr_reference(v, x, prm, x0):
     """tau and eq. 87's error by brute force, independent of the search and its kernels:
     the NNLS residual by QR of the formed work matrix on a grid of 10 points per decade,
     then bounded Brent to 1e-10 in log tau in the best cell."""
-    from scipy.optimize import minimize_scalar
     from aspifmu.fitting import _nnls_work
+    from scipy.optimize import minimize_scalar
     C = np.asfortranarray(_core.regressors(prm.core(), v))
     fit = DynamicFit(C, x, DT, 1e-6, x0)
 

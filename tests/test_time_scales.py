@@ -2,7 +2,6 @@
 preset and the reference steps, held to what the controller documents."""
 import numpy as np
 import pytest
-
 from aspifmu.experiments import EXPERIMENTS, time_scales
 
 
@@ -38,7 +37,7 @@ def test_reference_steps_run(result):
     assert int(res["controller.funnelResets"][-1]) == 4
     track = result.run("steps_tracking").result
     t = track["time"]
-    for a, b in zip((0.0, 5.0, 10.0, 15.0, 20.0), (5.0, 10.0, 15.0, 20.0, 25.0)):
+    for a, b in zip((0.0, 5.0, 10.0, 15.0, 20.0), (5.0, 10.0, 15.0, 20.0, 25.0), strict=False):
         window = (t >= a + 1.0 - 1e-9) & (t < b - 1e-9)
         assert np.max(np.abs(track["e"][window])) <= 0.1, (a, b)
     # each jump is one re-initialisation, counted at the jump

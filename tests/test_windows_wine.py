@@ -15,11 +15,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from fmpy import read_model_description
-
 from aspifmu import fmubuild
 from aspifmu.bench.cloop import LOOP_SOURCE
 from aspifmu.fmubuild.compiler import native_compiler, zig_compiler
+from fmpy import read_model_description
 
 HOST = Path(__file__).resolve().parent / "c" / "closed_loop_host.c"
 STOP, STEP = 3.0, 1e-3   # 3,000 closed-loop steps: a few seconds of simulated time

@@ -5,7 +5,8 @@ x(0) = 1.8 um, xd = 5 sin t, 45 s at h = 1e-3, Gauss-Seidel), counted by callgri
 
 Builds both FMU binaries with the FMU build's flags and tools/closed_loop.c, which calls
 their fmi2 functions directly (over the loop every C host shares, fmi2_loop.c); callgrind
-(valgrind --tool=callgrind) collects only inside the measured FMU's fmi2DoStep. Prints, with the sensor off and on (sensorResolution 0.03553 um,
+(valgrind --tool=callgrind) collects only inside the measured FMU's fmi2DoStep. Prints, with the
+sensor off and on (sensorResolution 0.03553 um,
 noiseStd 0.01 um): the mean over the 45,000 steps, and the worst step among the first 20
 steps, the 40 steps with the most inverse evaluations and 20 random steps (callgrind cannot
 dump every step; those are where the worst one is), against the budgets of issue 11.

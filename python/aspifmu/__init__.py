@@ -7,10 +7,18 @@ Cython extension aspifmu._core), the same code the FMUs run. The series function
 :mod:`aspifmu.operators`, the fit in :mod:`aspifmu.fitting`.
 """
 from ._deprecation import alias_module
-from ._version import __version__
+from ._version import __version__ as __version__
 from .fitting import IdentificationReport, identify
-from .operators import (CompensationError, compensation_error, hysteresis, inverse_hysteresis,
-                        inverse_hysteresis_detail, pi_inverse, pi_operator, shift_part)
+from .operators import (
+    CompensationError,
+    compensation_error,
+    hysteresis,
+    inverse_hysteresis,
+    inverse_hysteresis_detail,
+    pi_inverse,
+    pi_operator,
+    shift_part,
+)
 from .params import AspiParameters, paper_parameters, start_values
 
 __all__ = [

@@ -177,11 +177,11 @@ def start_values(params: AspiParameters) -> Dict[str, Any]:
     if not isinstance(params, AspiParameters):
         raise ValueError(f"start_values: expected AspiParameters, got {type(params).__name__}")
     out: Dict[str, Any] = {"p0": float(params.p0)}
-    for i, (p, r) in enumerate(zip(params.p, params.r), start=1):
+    for i, (p, r) in enumerate(zip(params.p, params.r, strict=False), start=1):
         out[f"p[{i}]"] = float(p)
         out[f"r[{i}]"] = float(r)
     out["nPlay"] = params.n_play
-    for j, (q, c) in enumerate(zip(params.q, params.c), start=1):
+    for j, (q, c) in enumerate(zip(params.q, params.c, strict=False), start=1):
         out[f"q[{j}]"] = float(q)
         out[f"c[{j}]"] = float(c)
     out["nShift"] = params.n_shift

@@ -64,7 +64,7 @@ def _reference_start_values(reference: dict) -> dict:
         if len(times) > 8:
             raise ValueError(f"reference.times: {len(times)} steps; the AspiReference FMU holds at most 8")
         values = {"kind": 2, "offset": float(reference.get("initial", 0.0)), "nSteps": len(times)}
-        for i, (t, level) in enumerate(zip(times, levels), start=1):
+        for i, (t, level) in enumerate(zip(times, levels, strict=False), start=1):
             values[f"stepTime[{i}]"] = float(t)
             values[f"stepLevel[{i}]"] = float(level)
         return values
@@ -112,7 +112,7 @@ def _ssd(name: str, descriptions: dict, stop_time: float, step: float) -> str:
     lines = ['<?xml version="1.0" encoding="UTF-8"?>',
              "<ssd:SystemStructureDescription " + " ".join(f'xmlns:{k}="{v}"' for k, v in _NS.items() if k != "ssv")
              + f' name={q(name)} version="1.0" generationTool="aspifmu">',
-             f'  <ssd:System name="root" description="the closed loop of aspifmu: reference, controller, plant">',
+             '  <ssd:System name="root" description="the closed loop of aspifmu: reference, controller, plant">',
              "    <ssd:Elements>"]
     for component, md in descriptions.items():
         lines.append(f'      <ssd:Component name="{component}" type="application/x-fmu-sharedlibrary" '

@@ -1,6 +1,5 @@
 """Fixtures of the FMU tests: ``fmu_id`` runs a glue test once for every FMU in fmu_src/."""
 import pytest
-
 from aspifmu.fmubuild import model_ids
 
 

@@ -23,10 +23,9 @@ import sys
 import tempfile
 from pathlib import Path
 
+from aspifmu.cosim.fmu import STATUS, ExtractedFMU, Instance
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
-
-from aspifmu.cosim.fmu import STATUS, ExtractedFMU, Instance
 
 __all__ = ["Host", "run_in_child", "fnv1a", "reseal", "fmi2OK", "fmi2Warning", "fmi2Discard",
            "fmi2Error", "LAST_SUCCESSFUL_TIME", "DO_STEP_STATUS", "TERMINATED"]

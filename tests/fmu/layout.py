@@ -35,7 +35,8 @@ class ActuatorData(ctypes.Structure):
                 ("zoh", FirstOrderStep)]
 
 
-PPC_FIELDS = ["tauModel", "k1", "etaZeta", "GammaA", "etaD", "rho0", "rhoInf", "lambda", "Mlow", "Mup", "zeta0", "a0", "D0",
+PPC_FIELDS = ["tauModel", "k1", "etaZeta", "GammaA", "etaD", "rho0", "rhoInf", "lambda", "Mlow", "Mup",
+              "zeta0", "a0", "D0",
               "zetaMin", "zetaMax", "DMax", "satWidth", "vMin", "vMax"]
 
 

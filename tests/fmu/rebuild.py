@@ -17,7 +17,6 @@ import zipfile
 from pathlib import Path
 
 import numpy as np
-
 from host import Host
 
 __all__ = ["rebuild_from_sources", "same_outputs"]

@@ -52,7 +52,7 @@ def damaged_blobs_are_refused(fmu, all_fmus):
         b = bytearray(good)
         b[offset] ^= value
         refuse(reseal(b), expect)
-    for other_id, path in all_fmus.items():
+    for _other_id, path in all_fmus.items():
         if path != fmu:
             o = Host(path).init()
             refuse(o.blob(), "another model")
@@ -73,10 +73,11 @@ def _finite_everywhere(h, time):
     values = (ctypes.c_double * len(reals))()
     vrs = (ctypes.c_uint * len(reals))(*[v.valueReference for v in reals])
     if h.status("fmi2GetReal", vrs, len(reals), values) == fmi2OK:
-        bad += [v.name for v, x in zip(reals, values) if not math.isfinite(x)]
+        bad += [v.name for v, x in zip(reals, values, strict=False) if not math.isfinite(x)]
     if state != ST_INIT_MODE:
         t = ctypes.c_double()
-        if h.status("fmi2GetRealStatus", LAST_SUCCESSFUL_TIME, ctypes.byref(t)) == fmi2OK and not math.isfinite(t.value):
+        ok = h.status("fmi2GetRealStatus", LAST_SUCCESSFUL_TIME, ctypes.byref(t)) == fmi2OK
+        if ok and not math.isfinite(t.value):
             bad.append("fmi2LastSuccessfulTime")
         for k in range(5):
             n = len(h.instance.log)
@@ -85,7 +86,7 @@ def _finite_everywhere(h, time):
                 assert len(h.instance.log) > n or h.instance.log.maxlen == len(h.instance.log)
                 break
             if h.status("fmi2GetReal", vrs, len(reals), values) == fmi2OK:
-                bad += [f"{v.name} after step {k}" for v, x in zip(reals, values) if not math.isfinite(x)]
+                bad += [f"{v.name} after step {k}" for v, x in zip(reals, values, strict=False) if not math.isfinite(x)]
     return bad
 
 
@@ -130,7 +131,7 @@ def resealed_edits_stay_finite(fmu, n, seed):
 
 VR = ctypes.c_uint * 1
 R = ctypes.c_double * 1
-I = ctypes.c_int * 1
+INT = ctypes.c_int * 1
 
 
 def _err(h, fname, *args, msg=None):
@@ -192,7 +193,7 @@ def seq_set_integer_parameter_after_initialization(h):
     p = _first(h, "parameter", "Integer")
     h.init()
     if p is not None:
-        _err(h, "fmi2SetInteger", VR(p.valueReference), 1, I(4), msg=f"{p.name} (vr {p.valueReference}) is a fixed")
+        _err(h, "fmi2SetInteger", VR(p.valueReference), 1, INT(4), msg=f"{p.name} (vr {p.valueReference}) is a fixed")
 
 
 def seq_set_an_output(h):
@@ -208,7 +209,7 @@ def seq_unknown_value_references(h):
     _err(h, "fmi2GetReal", VR(1023), 1, R(), msg="unknown value reference 1023")
     h.fmu.reset()
     h.init()
-    _err(h, "fmi2GetBoolean", VR(1000), 1, I(), msg="no Boolean variable has it")
+    _err(h, "fmi2GetBoolean", VR(1000), 1, INT(), msg="no Boolean variable has it")
     # the one unknown reference after a known one (the get reads as it checks)
     out = _first(h, "output")
     for enter in (h.enter, h.init):   # in Initialization Mode, then stepping
@@ -262,10 +263,10 @@ def seq_cancel_step_and_derivatives(h):
                                   "allowed in: none of this FMU's states)")
     h.fmu.reset()
     h.init()
-    _err(h, "fmi2SetRealInputDerivatives", VR(0), 1, I(1), R(1.0), msg="canInterpolateInputs = false")
+    _err(h, "fmi2SetRealInputDerivatives", VR(0), 1, INT(1), R(1.0), msg="canInterpolateInputs = false")
     h.fmu.reset()
     h.init()
-    _err(h, "fmi2GetRealOutputDerivatives", VR(0), 1, I(1), R(), msg="maxOutputDerivativeOrder = 0")
+    _err(h, "fmi2GetRealOutputDerivatives", VR(0), 1, INT(1), R(), msg="maxOutputDerivativeOrder = 0")
     h.fmu.reset()
     h.init()
     _err(h, "fmi2GetDirectionalDerivative", VR(0), 1, VR(0), 1, R(1.0), R(), msg="providesDirectionalDerivative")

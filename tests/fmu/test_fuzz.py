@@ -23,7 +23,7 @@ def test_random_call_sequences_keep_every_promise(fuzzer, fmu_id, tmp_path):
     proc = subprocess.run([str(fuzzer), str(lib), "100000", "7"], capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     words = proc.stdout.split()
-    counts = dict(zip(words[::2], map(int, words[1::2])))
+    counts = dict(zip(words[::2], map(int, words[1::2]), strict=False))
     assert counts["calls"] >= 100000 and counts["violations"] == 0, counts
     # every part of the API was reached: steps, restores, accepted (also resealed) blobs, refusals
     assert counts["steps_ok"] > 1000 and counts["restored_ok"] > 200 and counts["deserialized_ok"] > 200, counts

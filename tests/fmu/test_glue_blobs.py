@@ -7,9 +7,8 @@ import math
 import struct
 from pathlib import Path
 
-import pytest
-
 import layout
+import pytest
 from aspifmu.fmubuild import model_table
 from host import Host, fmi2Error, fmi2OK, fnv1a, reseal, run_in_child
 

@@ -2,7 +2,6 @@
 The scenarios are the named seq_* functions of scenarios.py, run in one child process per FMU
 (a crash fails the test instead of killing pytest)."""
 import pytest
-
 import scenarios
 from host import Host, fmi2Error, run_in_child
 

@@ -4,9 +4,7 @@ stop time), and the status functions' fmi2Discard messages (defect 3)."""
 import math
 
 import pytest
-
-from host import (DO_STEP_STATUS, LAST_SUCCESSFUL_TIME, TERMINATED, Host, fmi2Discard, fmi2Error,
-                  fmi2OK)
+from host import DO_STEP_STATUS, LAST_SUCCESSFUL_TIME, TERMINATED, Host, fmi2Discard, fmi2Error, fmi2OK
 
 
 def real_inputs(h):

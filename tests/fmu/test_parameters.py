@@ -8,7 +8,6 @@ import math
 import re
 
 import pytest
-
 from host import Host, fmi2Error, fmi2OK
 
 ACT, CTRL = "AspiActuator", "AspiController"

@@ -19,12 +19,10 @@ import pytest
 
 pytest.importorskip("distributed")
 
-import dask  # noqa: E402
-from distributed import Client, LocalCluster, WorkerPlugin  # noqa: E402
-
-from aspifmu.sweep import Spec, plan, read_rows, run_sweep  # noqa: E402
-
 import aspifmu  # noqa: E402
+import dask  # noqa: E402
+from aspifmu.sweep import Spec, plan, read_rows, run_sweep  # noqa: E402
+from distributed import Client, LocalCluster, WorkerPlugin  # noqa: E402
 
 # the folder this aspifmu is imported from (the source tree or site-packages): the
 # processes the tests start import the same package
@@ -227,6 +225,7 @@ def test_a_run_that_kills_its_worker_every_time_becomes_an_error_row(fmus, tmp_p
 
 def test_the_benchmark_prints_a_ratio_and_finds_the_same_rows(fmus):
     import io
+
     from aspifmu.sweep import bench
 
     out = io.StringIO()

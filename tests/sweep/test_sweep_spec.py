@@ -1,14 +1,11 @@
 """Sweep specifications, run ids, metrics and the results folder (no cluster needed)."""
 
 import copy
-import json
 import math
-import os
 from pathlib import Path
 
 import numpy as np
 import pytest
-
 from aspifmu.sweep import FACTORS, Spec, load_spec, metrics, plan, run_id
 from aspifmu.sweep.store import Store
 from aspifmu.sweep.tasks import run_one

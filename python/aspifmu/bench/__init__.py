@@ -37,6 +37,7 @@ def run(stop_time: float = 45.0, steps=(1e-3, 1e-4), slow_steps: int = 45_000,
     """Runs every part, prints its table to ``out``, returns the figures (seconds, ratios,
     agreements). fmus: {model id: .fmu path}, default built now into a temporary folder."""
     import tempfile
+
     from ..fmubuild import build_fmus
     p = lambda *a: print(*a, file=out, flush=True)  # noqa: E731
     if fmus is None:

@@ -37,6 +37,7 @@ def compile_cloop(out_dir: str):
     """cloop.c and fmi2_loop.c compiled with the project's C flags into a shared library
     in out_dir; returns (ctypes library, None) or (None, why it could not be built)."""
     import fmpy
+
     from ..fmubuild import fmpy_include_dir
     from ..fmubuild.compiler import native_compiler
     lib = os.path.join(out_dir, "cloop" + fmpy.sharedLibraryExtension)

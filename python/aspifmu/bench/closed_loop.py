@@ -8,7 +8,7 @@ from typing import Dict
 
 import numpy as np
 
-from ..cosim import System, simulate
+from ..cosim import System
 from ..cosim.fmu import ExtractedFMU
 from ..cosim.inputs import input_values
 from .cloop import LoopSide, compile_cloop, run_cloop
@@ -46,6 +46,7 @@ def fmpy_loop(fmus, unzip_root, n: int, h: float):
     reference lists), reading every output into a row per step; returns (loop time in s,
     record {column: values})."""
     import time
+
     from fmpy.fmi2 import FMU2Slave
     sides = []
     for name, key, start, inputs in (("controller", "AspiController", CONTROLLER,
@@ -68,7 +69,7 @@ def fmpy_loop(fmus, unzip_root, n: int, h: float):
     cols = cs.columns() + ps.columns()
     rec = np.empty((n + 1, len(cols)))
     try:
-        for side, fmu, vr, start, _ in sides:
+        for _side, fmu, vr, start, _ in sides:
             fmu.instantiate()
             for k, value in start.items():
                 (fmu.setInteger if isinstance(value, int) else fmu.setReal)([vr[k]], [value])

@@ -12,8 +12,7 @@ from typing import Dict
 
 import numpy as np
 
-from .. import _core
-from .. import hysteresis, inverse_hysteresis
+from .. import _core, hysteresis, inverse_hysteresis
 from ..params import AspiParameters
 from .timing import min_time
 

@@ -39,7 +39,7 @@ def run(args):
         fmus = build_fmus(args.out, force=True, update_sources=False)
     else:
         fmus = build_actuator_fmus(ActuatorParameters.load(args.params), args.out)
-    for model_id, path in fmus.items():
+    for _model_id, path in fmus.items():
         md = read_model_description(str(path))
         starts = {v.name: v.start for v in md.modelVariables}
         shown = ", ".join(f"{k} = {float(starts[k]):.6g}" for k in ("tau", "tauModel", "vMin", "vMax")

@@ -22,7 +22,7 @@ def write_csv(result, path):
             cols.append(col.astype(np.float64).tolist())
     with open(path, "w", newline="") as f:
         f.write(",".join(f'"{nm}"' for nm in names) + "\n")
-        f.writelines(",".join(map(str, row)) + "\n" for row in zip(*cols))
+        f.writelines(",".join(map(str, row)) + "\n" for row in zip(*cols, strict=False))
     return path
 
 

@@ -178,7 +178,7 @@ def _load_binary(model):
         fn.restype = restype
         fn.argtypes = [c_void_p] + args
         fns[name] = fn
-    inst = getattr(lib, "fmi2Instantiate")
+    inst = lib.fmi2Instantiate
     inst.restype = c_void_p
     inst.argtypes = [c_char_p, c_int, c_char_p, c_char_p, c_void_p, c_int, c_int]
     fns["fmi2Instantiate"] = inst
@@ -204,8 +204,12 @@ class Instance:
 
     def __init__(self, name, model, intercept=None, debug_logging=False):
         from fmpy import calloc, free
-        from fmpy.fmi2 import (fmi2CallbackFunctions, fmi2CallbackLoggerTYPE,
-                               fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE)
+        from fmpy.fmi2 import (
+            fmi2CallbackAllocateMemoryTYPE,
+            fmi2CallbackFreeMemoryTYPE,
+            fmi2CallbackFunctions,
+            fmi2CallbackLoggerTYPE,
+        )
 
         self.name = name
         self.model = model
@@ -284,7 +288,7 @@ class Instance:
     def set_values(self, vtype, names, values, t=None):
         """Set start values one by one, so that a refusal names its variable."""
         ctype = c_double if vtype == "Real" else c_int
-        for name, value in zip(names, values):
+        for name, value in zip(names, values, strict=False):
             vr = (c_uint * 1)(self.model.variables[name].valueReference)
             status = self.setters[vtype](self.component, vr, 1, (ctype * 1)(ctype(value)))
             if status > WARNING:

@@ -11,9 +11,10 @@ import warnings as _warnings
 
 import numpy as np
 
-from .fmu import Instance, vtype as _vtype
-from .inputs import input_values
 from .compiled import run_compiled
+from .fmu import Instance
+from .fmu import vtype as _vtype
+from .inputs import input_values
 from .stepping import run_steps
 from .system import System
 
@@ -134,7 +135,7 @@ def simulate(system, stop_time, step_size, start_time=0.0, algorithm="gauss-seid
 
     for key in rec:
         slot_of(key)
-    for si, sv, di, dv in system.connections:
+    for si, sv, _di, _dv in system.connections:
         slot_of((si, sv))
     ext_keys = sorted(system.inputs, key=lambda k: (names.index(k[0]), k[1]))
     ext_slots = np.array([slot_of(k) for k in ext_keys], dtype=np.intp)
@@ -175,10 +176,10 @@ def simulate(system, stop_time, step_size, start_time=0.0, algorithm="gauss-seid
                     v = model.variables[key[1]]
                     gets.setdefault(_vtype(v), []).append((v, sl))
             plans[nm] = (
-                [s.batch("set", t, [a for a, _ in l], [b for _, b in l])
-                 for t, l in sets.items()],
-                [s.batch("get", t, [a for a, _ in l], [b for _, b in l])
-                 for t, l in gets.items()],
+                [s.batch("set", t, [a for a, _ in pairs], [b for _, b in pairs])
+                 for t, pairs in sets.items()],
+                [s.batch("get", t, [a for a, _ in pairs], [b for _, b in pairs])
+                 for t, pairs in gets.items()],
             )
         vals = np.zeros(len(slot))
         # start values of connected inputs' sources are unknown until initialised: use the

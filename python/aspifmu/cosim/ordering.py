@@ -81,7 +81,7 @@ def order_nodes(nodes, key, cost, brute_force_max=8):
         members = set(comp)
         edges = {e: c for e, c in cost.items() if e[0] in members and e[1] in members}
         if len(comp) <= brute_force_max:
-            def score(perm):
+            def score(perm, edges=edges):
                 pos = {n: i for i, n in enumerate(perm)}
                 back = sum(c for (a, b), c in edges.items() if pos[a] > pos[b])
                 return (back, [key[n] for n in perm])

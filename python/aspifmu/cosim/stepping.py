@@ -43,16 +43,16 @@ def run_steps(seq, vals, out, rec_slots, ext, ext_slots, times, h, jacobi, rollb
     def sweep(t, hh):
         """One sweep over [t, t + hh) with the current slot values."""
         for group in groups:
-            for s, sets, gets in group:
+            for s, sets, _gets in group:
                 for io in sets:
                     io.set(s, vals, t)
-            for s, sets, gets in group:
+            for s, _sets, _gets in group:
                 st = s.doStep(s.component, t, hh, no_prior)
                 if st > WARNING:
                     if st == DISCARD and rollback:
                         raise _Discard(s, t, hh)
                     s.check("fmi2DoStep", st, t, discard_hint(st, t, hh))
-            for s, sets, gets in group:
+            for s, _sets, gets in group:
                 for io in gets:
                     io.get(s, vals, t + hh)
 

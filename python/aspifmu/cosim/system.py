@@ -11,7 +11,8 @@ import weakref
 
 import numpy as np
 
-from .fmu import ExtractedFMU, vtype as _vtype
+from .fmu import ExtractedFMU
+from .fmu import vtype as _vtype
 from .ordering import order_nodes
 
 __all__ = ["System"]

@@ -14,9 +14,8 @@ hardware figure), its figures and tables; ``aspifmu.report`` lays them out.
 identified parameters become the controller's model in the "identified" variants.
 """
 
+from . import closed_loop, comparison, compensation, identification, loops, pi_versus_aspi, time_scales, timescale_sweep
 from .result import Claim, ExperimentResult, Figure, Kind, Run, Table
-from . import (identification, pi_versus_aspi, loops, compensation, closed_loop, comparison,
-               timescale_sweep, time_scales)
 
 __all__ = ["run_all", "EXPERIMENTS", "ASSUMPTIONS", "Claim", "ExperimentResult", "Figure",
            "Kind", "Run", "Table", "identification", "pi_versus_aspi", "loops", "compensation",

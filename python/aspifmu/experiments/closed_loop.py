@@ -20,9 +20,9 @@ controller's own ``e`` must equal x - xd there, which checks the timing end to e
 
 from __future__ import annotations
 
-import numpy as np
-
 from dataclasses import dataclass
+
+import numpy as np
 
 from .. import start_values
 from .._deprecation import renamed_keyword

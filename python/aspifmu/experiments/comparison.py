@@ -306,7 +306,7 @@ def _summary(ds, om, cm):
 
 def _draw_open(result, sets, quantity):
     fig, ax = subplots(len(sets), 1, figsize=(10, 3.8 * len(sets)), squeeze=False)
-    for a, name in zip(ax[:, 0], sets):
+    for a, name in zip(ax[:, 0], sets, strict=False):
         ref = None
         for comp in COMPENSATORS:
             runs = result.runs_where(dataset=name, part="open", compensator=comp)
@@ -333,7 +333,7 @@ STYLE = {"linear": {}, "pi": {}, "aspi": {}, "exact": {"lw": 3.0, "alpha": 0.35,
 
 def _draw_closed(result, sets):
     fig, ax = subplots(len(sets), 2, figsize=(14, 3.8 * len(sets)), squeeze=False)
-    for row, name in zip(ax, sets):
+    for row, name in zip(ax, sets, strict=False):
         runs = result.runs_where(dataset=name, part="closed")
         d = runs[0].result
         window = float(runs[0].parameters["window"])

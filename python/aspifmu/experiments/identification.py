@@ -150,7 +150,7 @@ def run(fmus, *, identification=None, stop_time=10.0, step=1e-3, tau=0.1, noise=
 
     names, paper_vals, fitted = _weights(truth), _values(truth), _values(params)
     rel = np.abs(fitted - paper_vals) / np.maximum(np.abs(paper_vals), 1e-12)
-    errors = dict(zip(names, rel.tolist()))
+    errors = dict(zip(names, rel.tolist(), strict=False))
     rest = [i for i, nm in enumerate(names) if nm not in TRADED]
     worst = rest[int(np.argmax(rel[rest]))]
     slope_paper, slope_fit = _reversal_slope(truth), _reversal_slope(params)
@@ -248,7 +248,7 @@ def _reversal_slope(p):
 def _parameter_table(names, paper_vals, fitted, rel, rep):
     rows = [(nm, f"{a:.4f}", f"{b:.4f}", f"{100 * e:.1f} %" + (" (traded)" if nm in TRADED
                                                                  else ""))
-            for nm, a, b, e in zip(names, paper_vals, fitted, rel)]
+            for nm, a, b, e in zip(names, paper_vals, fitted, rel, strict=False)]
     rows.append(("tau (s)", "(plant 0.1)", f"{rep.tau:.5f}", ""))
     return Table("Identified parameters (thresholds r and slopes c fixed at the paper's):",
                  ("weight", "paper (true actuator)", "identified", "error"), tuple(rows))
@@ -279,7 +279,7 @@ def _draw_loops(d):
                "quasi-static loop u against v"),
               ("x", "measured x", "x_model", "displacement x (µm)",
                "dynamic x against v (first-order lag)"))
-    for a, (data, data_label, model, ylabel, title) in zip(ax, panels):
+    for a, (data, data_label, model, ylabel, title) in zip(ax, panels, strict=False):
         a.plot(d["v"], d[data], lw=0.7, label=data_label)
         a.plot(d["v"], d[model], lw=0.7, ls="--", label="identified ASPI model")
         if data == "u_true":
@@ -294,10 +294,10 @@ def _draw_loops(d):
 
 def _draw_fits(fits):
     fig, ax = subplots(1, len(fits), figsize=(6.5 * len(fits), 5), squeeze=False)
-    for a, f in zip(ax[0], fits.values()):
+    for a, f in zip(ax[0], fits.values(), strict=False):
         d = f.dataset
         a.plot(d.v, hysteresis(d.truth, d.v), lw=0.8, label="true actuator")
-        for k, ls in zip(STRUCTURES, (":", "-.", "--")):
+        for k, ls in zip(STRUCTURES, (":", "-.", "--"), strict=False):
             a.plot(d.v, hysteresis(f.models[k], d.v), lw=0.8, ls=ls,
                    label=f"{STRUCTURES[k]} fit ({f.error(k):.2f} %)")
         a.set_xlabel("current v (A)")

@@ -97,7 +97,7 @@ def run(fmus=None, *, identification=None, progress=None):
     vp = 4.0 * np.sin(2 * np.pi * tp)
     periodic = responses(vp)
     peaks, gaps = {}, {}
-    for key, u in zip(("pi", "aspi"), periodic):
+    for key, u in zip(("pi", "aspi"), periodic, strict=False):
         grid, g = loop_gap(tp, vp, u)
         i = int(np.argmax(g))
         peaks[key] = (float(g[i]), float(grid[i]))

@@ -84,7 +84,7 @@ def run(fmus, *, identification=None, progress=None):
     t = tr_s["time"]
     edges = (0.0,) + STEPS.times + (STEPS_STOP,)
     settled = np.zeros(t.size, dtype=bool)
-    for a, b in zip(edges[:-1], edges[1:]):
+    for a, b in zip(edges[:-1], edges[1:], strict=False):
         settled |= (t >= a + SETTLE - 1e-9) & (t < b - 1e-9)
     e_steps = float(np.max(np.abs(tr_s["e"][settled])))
     r_steps = _resets(res_s)

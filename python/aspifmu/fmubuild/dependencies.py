@@ -90,7 +90,7 @@ def initial_dependencies(library: str | os.PathLike, info: ModelInfo) -> dict[st
                 for moved in (point[v.name] + 0.37 * (1.0 + abs(point[v.name])),
                               point[v.name] - 1.9 * (1.0 + abs(point[v.name]))):
                     changed = model.outputs({**point, v.name: moved})
-                    for name, b, c in zip(outputs, base, changed or base):
+                    for name, b, c in zip(outputs, base, changed or base, strict=False):
                         if changed is None or not _same(b, c):
                             found[name].add(v.name)
     order = {v.name: i for i, v in enumerate(info.variables)}

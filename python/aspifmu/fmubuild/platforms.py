@@ -3,8 +3,9 @@
 ``native`` is the host's platform built with the host's compiler (`native_compiler`);
 ``all`` is linux64, win64 and darwin64, each built with the Zig toolchain: linux64
 against glibc 2.17 (it loads on distributions from 2014 on), win64 with mingw-w64
-(imports KERNEL32 and the Universal C Runtime of Windows 10 and later only), darwin64 as a universal binary of an x86_64 and an
-arm64 slice (macOS 11 or later), joined with ``llvm-lipo``. Zig signs the arm64 slice ad
+(imports KERNEL32 and the Universal C Runtime of Windows 10 and later only), darwin64 as a
+universal binary of an x86_64 and an arm64
+slice (macOS 11 or later), joined with ``llvm-lipo``. Zig signs the arm64 slice ad
 hoc, which Apple Silicon requires before it loads any code.
 
 FMI 2.0 names no folder for Linux on aarch64 (or any other system): there the native

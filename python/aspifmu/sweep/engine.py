@@ -26,7 +26,7 @@ import math
 import os
 import time
 from dataclasses import dataclass, field
-from typing import Any, Callable, Dict, List, Optional
+from typing import Callable, Dict, List, Optional
 
 from .fmus import FmuPlugin, identities
 from .spec import Spec, run_id
@@ -58,6 +58,7 @@ def plan(spec: Spec, fmus: Dict[str, str]):
     """(runs, ids, manifest) of a spec with these FMUs; refuses duplicate runs and
     variables the FMUs do not have."""
     import hashlib
+
     from .. import __version__
     from .factors import FACTORS
 
@@ -65,7 +66,7 @@ def plan(spec: Spec, fmus: Dict[str, str]):
     runs = spec.runs()
     ids = [run_id(r.config, ident) for r in runs]
     seen = {}
-    for r, rid in zip(runs, ids):
+    for r, rid in zip(runs, ids, strict=False):
         if rid in seen:
             raise ValueError(f"runs {seen[rid]} and {r.index} have the same configuration "
                              f"({r.factors}); remove the duplicate factor values")
@@ -141,7 +142,7 @@ def run_sweep(spec: Spec, out: "str | os.PathLike", fmus: Dict[str, str],
     store = Store.open(out, manifest, resume)
     done = store.done()
     outcome = SweepOutcome(os.fspath(out), len(runs), skipped=[i for i in ids if i in done])
-    todo = [(rid, r) for rid, r in zip(ids, runs) if rid not in done]
+    todo = [(rid, r) for rid, r in zip(ids, runs, strict=False) if rid not in done]
     t0 = time.perf_counter()
     if not todo:
         return outcome

@@ -37,7 +37,7 @@ import math
 import os
 import tomllib
 from dataclasses import dataclass, field
-from typing import Any, Dict, List, Optional
+from typing import Any, Dict, List
 
 import numpy as np
 
@@ -207,7 +207,7 @@ class Spec:
         names = list(self.factors)
         for point in itertools.product(*self.factors.values()):
             for draw in self._draws:
-                values = dict(zip(names, point), **draw)
+                values = dict(zip(names, point, strict=False), **draw)
                 config = copy.deepcopy(base)
                 follows = {}
                 for name, value in {**self.constants, **values}.items():

@@ -125,7 +125,7 @@ def draw_map(table: pa.Table, spec, title=None):
     if failed.any():
         ax.scatter(gx[failed], gy[failed], c="0.6", marker="x", s=120, label="run failed")
     fig.colorbar(sc, ax=ax, label="late error max |e|, last 5 s (µm)")
-    for axis, vals, pos, scale, setter in (("x", xs, px, xscale, ax.set_xticks),
+    for axis, vals, pos, _scale, setter in (("x", xs, px, xscale, ax.set_xticks),
                                            ("y", ys, py, yscale, ax.set_yticks)):
         setter(pos)
         labels = [_fmt(v) for v in vals]
