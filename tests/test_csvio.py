@@ -126,7 +126,7 @@ def test_lab_headers_are_read_by_name_with_their_units(tmp_path):
     """A lab's own header: the columns named by --time-col/--v-col/--x-col (with or
     without the bracketed unit, any case), the header's units still applied."""
     text = "Time [ms];Current [A];Displacement [mm]\n" + "".join(
-        f"{_fmt(t * 1e3, ',')};{_fmt(v, ',')};{_fmt(x * 1e-3, ',')}\n" for t, v, x in zip(T, V, X))
+        f"{_fmt(t * 1e3, ',')};{_fmt(v, ',')};{_fmt(x * 1e-3, ',')}\n" for t, v, x in zip(T, V, X, strict=False))
     path = _write(tmp_path, text)
     for names in (("Time", "current", "DISPLACEMENT"),
                   ("time [ms]", "Current [A]", "Displacement [mm]")):
@@ -149,7 +149,7 @@ def test_a_header_of_other_names_is_refused_naming_the_options(tmp_path):
 
 def test_quasi_static_data_need_no_time_column(tmp_path):
     path = _write(tmp_path, "Current [mA];Displacement [um]\n" + "".join(
-        f"{_fmt(v * 1e3, ',')};{_fmt(x, ',')}\n" for v, x in zip(V, X)))
+        f"{_fmt(v * 1e3, ',')};{_fmt(x, ',')}\n" for v, x in zip(V, X, strict=False)))
     with pytest.raises(ValueError, match="no column 'time'"):
         read_measurements(path, v_col="Current", x_col="Displacement")
     data = read_measurements(path, v_col="Current", x_col="Displacement", require_time=False)

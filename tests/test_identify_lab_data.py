@@ -4,7 +4,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from aspifmu.cli import main
 from aspifmu.csvio import read_measurements
 from aspifmu.paramfile import ActuatorParameters
@@ -16,7 +15,7 @@ def _lab_copy(tmp_path):
     """nontwin.csv as a lab exports it: its own names, ms and mm, semicolons, decimal commas."""
     d = read_measurements(DATA)
     rows = "".join(f"{t * 1e3:.6f};{v:.10g};{x * 1e-3:.12g}\n".replace(".", ",")
-                   for t, v, x in zip(d.time, d.v, d.x))
+                   for t, v, x in zip(d.time, d.v, d.x, strict=False))
     path = tmp_path / "lab.csv"
     path.write_text("Time [ms];Current [A];Displacement [mm]\n" + rows)
     return path

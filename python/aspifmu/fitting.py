@@ -40,21 +40,34 @@ _QR_BLOCK = 8192   # rows per block of the tall QR (a block of 15 columns is 1 M
 class IdentificationReport:
     """What identify() found and how well the model explains the data.
 
-    model_error_percent: max |e_m| of eq. 87, e_m = 100 (x - x_model) / max|x|, where
-                         x_model is the identified model's prediction (through the
-                         identified dynamics when dt was given)
-    rms_error:           rms of x - x_model (units of x, um)
-    rms_error_percent:   the same relative to max|x|, in %
-    residual_norm:       ||x - x_model||_2 of the least-squares problem (units of x)
-    tau:                 identified time constant (s), None for a quasi-static fit
-    x0:                  initial displacement (given or identified), None if quasi-static
-    tau_at_bound:        True when tau ended at an end of tau_bounds (widen the bounds)
-    p0_at_bound:         True when p0 ended at its lower bound p0_min (the data do not
-                         support a linear term: look at the fit, try dt or other r)
-    saturation_active:   True when |sum q Psi + g| reached R1 somewhere (then the NNLS
-                         fit is not exact for the saturated model)
-    n_samples:           number of samples used
-    x_model, e_m:        the prediction and eq. 87's error series (%)
+    Attributes
+    ----------
+    model_error_percent
+        ``max |e_m|`` of eq. 87, ``e_m = 100 (x - x_model) / max|x|``, where
+        x_model is the identified model's prediction (through the
+        identified dynamics when dt was given)
+    rms_error
+        rms of x - x_model (units of x, um)
+    rms_error_percent
+        the same relative to max|x|, in %
+    residual_norm
+        ||x - x_model||_2 of the least-squares problem (units of x)
+    tau
+        identified time constant (s), None for a quasi-static fit
+    x0
+        initial displacement (given or identified), None if quasi-static
+    tau_at_bound
+        True when tau ended at an end of tau_bounds (widen the bounds)
+    p0_at_bound
+        True when p0 ended at its lower bound p0_min (the data do not
+        support a linear term: look at the fit, try dt or other r)
+    saturation_active
+        True when ``|sum q Psi + g|`` reached R1 somewhere (then the NNLS
+        fit is not exact for the saturated model)
+    n_samples
+        number of samples used
+    x_model, e_m
+        the prediction and eq. 87's error series (%)
     """
 
     model_error_percent: float

@@ -102,7 +102,7 @@ def pi_inverse(params: AspiParameters) -> Tuple[float, np.ndarray, np.ndarray]:
 
 def pi_operator(p0: float, p, r, v) -> np.ndarray:
     """P[v] = p0 v + sum p_i F_{r_i}[v] with weights of any sign, e.g. the PI inverse
-    P^-1 = pi_operator(*pi_inverse(params), u). Thresholds must be finite and >= 0."""
+    ``P^-1 = pi_operator(*pi_inverse(params), u)``. Thresholds must be finite and >= 0."""
     p = _series(p, "p") if np.size(p) else np.zeros(0)
     r = _series(r, "r") if np.size(r) else np.zeros(0)
     if p.size != r.size:
@@ -121,20 +121,33 @@ def pi_operator(p0: float, p, r, v) -> np.ndarray:
 class CompensationError:
     """Open-loop compensation error of docs/model.md §5 for v = Pi_hat^-1[u_d], u = Pi[v].
 
-    e:            (1 - phi'(Lambda)) u_d + d_b, the analytic formula
-    e_simulated:  u_d - Pi[Pi_hat^-1[u_d]], by simulation through the C core
-    d_b:          phi'(Lambda) H_hat[v] - H[v] + sum_i phi''_i E_{r'_i}[u_d - H_hat[v]]
-    v, ud:        the inverse's output and the target
-    inverse_residual, inverse_status: per sample, from the inverse (formula assumes exact)
-    phi_slope_0, phi_slope_Lambda: phi'(0) = p0/p0_hat, phi'(Lambda) = S_n/S_hat_n
-    phi_jumps:    phi''_i = S_i/S_hat_i - S_{i-1}/S_hat_{i-1} at the breakpoints r_inv
-    r_inv:        the breakpoints r'_i of phi (thresholds of P_hat^-1)
-    Lambda:       the largest breakpoint r'_n (0 without plays)
-    D:            Lemma 3's bound |(phi'(Lambda)+1) R1| + |Lambda (phi'(Lambda) - phi'(0))|,
-                  R1 of the true model (the paper's form, which assumes R1 = R1_hat and
-                  phi'' of one sign)
-    D_strict:     |phi'(Lambda)| R1_hat + R1 + sum |phi''_i| r'_i, a bound on |d_b|
-                  that holds without those assumptions
+    Attributes
+    ----------
+    e
+        (1 - phi'(Lambda)) u_d + d_b, the analytic formula
+    e_simulated
+        u_d - Pi[Pi_hat^-1[u_d]], by simulation through the C core
+    d_b
+        phi'(Lambda) H_hat[v] - H[v] + sum_i phi''_i E_{r'_i}[u_d - H_hat[v]]
+    v, ud
+        the inverse's output and the target
+    inverse_residual, inverse_status
+        per sample, from the inverse (formula assumes exact)
+    phi_slope_0, phi_slope_Lambda
+        phi'(0) = p0/p0_hat, phi'(Lambda) = S_n/S_hat_n
+    phi_jumps
+        phi''_i = S_i/S_hat_i - S_{i-1}/S_hat_{i-1} at the breakpoints r_inv
+    r_inv
+        the breakpoints r'_i of phi (thresholds of P_hat^-1)
+    Lambda
+        the largest breakpoint r'_n (0 without plays)
+    D
+        Lemma 3's bound ``|(phi'(Lambda)+1) R1| + |Lambda (phi'(Lambda) - phi'(0))|``,
+        R1 of the true model (the paper's form, which assumes R1 = R1_hat and
+        phi'' of one sign)
+    D_strict
+        ``|phi'(Lambda)| R1_hat + R1 + sum |phi''_i| r'_i``, a bound on ``|d_b|``
+        that holds without those assumptions
     """
 
     e: np.ndarray
@@ -159,7 +172,7 @@ class CompensationError:
 
     @property
     def max_discrepancy(self) -> float:
-        """max |e - e_simulated|."""
+        """max abs(e - e_simulated)."""
         return float(np.max(np.abs(self.e - self.e_simulated))) if self.e.size else 0.0
 
 

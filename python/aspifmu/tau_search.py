@@ -56,7 +56,7 @@ _ROOT_XTOL = 1e-8      # root tolerance on log tau on the full data (tau to 1e-8
 def gram_nnls(W: np.ndarray, free: Optional[int] = None) -> Tuple[np.ndarray, float]:
     """min ||A y - b|| over y >= 0 (y[free] of either sign) from the Gram matrix W of
     [A | b]; returns (y, the residual norm as the Gram gives it, which loses digits when
-    it is tiny against |b|). None for y when the Gram matrix is not numerically positive
+    it is tiny against ``|b|``). None for y when the Gram matrix is not numerically positive
     definite."""
     k = W.shape[0] - 1
     diag = np.diag(W)[:k]

@@ -19,7 +19,7 @@ column and one column ``"<instance>.<variable>"`` per recorded variable (float64
 int32 for Integer, bool for Boolean).
 
 Timing semantics (fixed step h, communication points t_k = t0 + k*h, k = 0..n)
------------------------------------------------------------------------------
+------------------------------------------------------------------------------
 * Initialisation. The instances are initialised one after the other in the stepping order
   (below): instantiate, set the start values, setupExperiment(t0, stop), enter initialisation
   mode, set the inputs at t0 (external inputs evaluated at t0; connected inputs from instances
