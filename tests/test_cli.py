@@ -239,3 +239,54 @@ def test_every_subcommand_module_is_listed_and_registered():
     assert modules == set(cli.SUBCOMMANDS)
     choices = next(a for a in cli.parser()._actions if a.dest == "command").choices
     assert list(choices) == cli.SUBCOMMANDS
+
+
+def test_simulate_refuses_a_huge_result_naming_output_interval(fmu_dir, tmp_path, capsys):
+    """h = 1e-6 s over 45 s: 45 million rows (the run the system killed for memory) are
+    refused in one line that gives the rows and the size and names the option; nothing is
+    written."""
+    out = tmp_path / "huge.csv"
+    assert main(["simulate", "--step", "1e-6", "--stop-time", "45", "--fmu-dir", fmu_dir,
+                 "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and err.startswith("aspifmu simulate: error: ")
+    assert "45000001 rows" in err and " GB" in err and "--allow-large-output" in err
+    interval = float(err.split("--output-interval ")[1].split()[0])
+    assert not out.exists()
+    # the interval it proposes thins the run to one row in 10 (here over 0.09 s)
+    short = ["simulate", "--step", "1e-6", "--stop-time", "0.09", "--fmu-dir", fmu_dir,
+             "--out", str(out), "--output-interval", repr(interval)]
+    assert main(short) == 0
+    assert "a row every 10 steps" in capsys.readouterr().out
+    assert len(read_csv(out)) == 9001
+
+
+def test_simulate_output_interval_thins_the_csv_to_the_full_runs_rows(fmu_dir, tmp_path):
+    full, thin = tmp_path / "full.csv", tmp_path / "thin.csv"
+    base = ["simulate", "--stop-time", "2", "--fmu-dir", fmu_dir]
+    assert main(base + ["--out", str(full)]) == 0
+    assert main(base + ["--out", str(thin), "--output-interval", "0.01"]) == 0
+    a, b = read_csv(full), read_csv(thin)
+    assert len(b) == 201 and b.tobytes() == a[::10].tobytes()
+
+
+def test_simulate_fmus_with_a_tiny_default_step_is_refused(fmus, tmp_path, capsys):
+    """--fmus DIR takes the step of the controller's DefaultExperiment: one of 1e-7 s
+    (45 s: 450 million rows) is refused like --step."""
+    import re
+    import shutil
+    import zipfile
+
+    folder = tmp_path / "tiny"
+    folder.mkdir()
+    shutil.copy(fmus["AspiActuator"], folder)
+    with zipfile.ZipFile(fmus["AspiController"]) as zi, \
+            zipfile.ZipFile(folder / "AspiController.fmu", "w") as zo:
+        for item in zi.infolist():
+            data = zi.read(item)
+            if item.filename == "modelDescription.xml":
+                data = re.sub(rb'stepSize="[^"]+"', b'stepSize="1e-7"', data)
+            zo.writestr(item, data)
+    assert main(["simulate", "--fmus", str(folder), "--out", str(tmp_path / "t.csv")]) == 2
+    err = capsys.readouterr().err
+    assert "450000001 rows" in err and "--output-interval" in err

@@ -379,7 +379,57 @@ def test_read_csv_without_data_rows_says_so(tmp_path):
 def test_a_run_too_large_for_memory_is_refused_before_anything_starts(fmus):
     with closed_loop_system(fmus) as s:
         with pytest.raises(ValueError, match=r"45000000000 steps .* GiB.*larger step_size"):
-            simulate(s, 45.0, 1e-9)
+            simulate(s, 45.0, 1e-9, allow_large_output=True)
+    assert open_instances() == 0
+
+
+@pytest.mark.parametrize("step, stop, rows", [(1e-6, 45.0, 45_000_001), (2e-6, 10.0, 5_000_001)])
+def test_a_result_over_the_output_limit_is_refused_unless_allowed(fmus, step, stop, rows):
+    """45 million rows (the run that was killed for memory) and 5 million rows of every
+    output (2.6 GB of CSV): refused before anything is instantiated, with the numbers."""
+    from aspifmu.cosim.master import MAX_OUTPUT_BYTES, MAX_OUTPUT_ROWS, OutputTooLarge
+
+    with closed_loop_system(fmus) as s:
+        with pytest.raises(OutputTooLarge, match=f"{rows} rows.*output_interval") as info:
+            simulate(s, stop, step)
+        assert open_instances() == 0
+        assert info.value.rows == rows
+        assert info.value.rows > MAX_OUTPUT_ROWS or info.value.nbytes > MAX_OUTPUT_BYTES
+
+
+def test_the_output_limit_is_exact(fmus, monkeypatch):
+    """A run of exactly MAX_OUTPUT_ROWS rows runs, one more row is refused."""
+    from aspifmu.cosim import master
+
+    monkeypatch.setattr(master, "MAX_OUTPUT_ROWS", 101)
+    with closed_loop_system(fmus) as s:
+        assert len(simulate(s, 0.1, 1e-3)) == 101
+        with pytest.raises(master.OutputTooLarge, match="102 rows"):
+            simulate(s, 0.101, 1e-3)
+        assert len(simulate(s, 0.101, 1e-3, allow_large_output=True)) == 102
+        assert len(simulate(s, 0.2, 1e-3, output_interval=2e-3)) == 101
+
+
+@pytest.mark.parametrize("engine", ["compiled", "python"])
+@pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])
+def test_output_interval_records_every_kth_row_of_the_full_run(fmus, engine, algorithm):
+    with closed_loop_system(fmus) as s:
+        full = simulate(s, 0.6, 1e-3, engine=engine, algorithm=algorithm)
+        for k in (1, 3, 600):
+            thin = simulate(s, 0.6, 1e-3, engine=engine, algorithm=algorithm,
+                            output_interval=k * 1e-3)
+            assert len(thin) == 600 // k + 1
+            assert thin.tobytes() == full[::k].tobytes(), k
+
+
+@pytest.mark.parametrize("interval, match", [
+    (1.5e-3, "multiple of step_size"), (0.0, "multiple of step_size"),
+    (-2e-3, "multiple of step_size"), (float("nan"), "multiple of step_size"),
+    (0.4, "not a multiple of its 400 steps")])
+def test_a_bad_output_interval_is_refused(fmus, interval, match):
+    with closed_loop_system(fmus) as s:
+        with pytest.raises(ValueError, match=match):
+            simulate(s, 1.0, 1e-3, output_interval=interval)
     assert open_instances() == 0
 
 

@@ -15,6 +15,11 @@ aspifmu identify, aspifmu.paramfile), the options given explicitly. With --fmus 
 in DIR are used as they are (e.g. from aspifmu build --params) and only the preset, files
 and options given are set: without them the run uses the FMUs' own defaults and the
 controller's DefaultExperiment step and stop time.
+
+--output-interval S records one row every S seconds (a multiple of the step). A run whose
+result would exceed 10 million rows or 2^30 bytes (aspifmu.cosim.master.MAX_OUTPUT_ROWS,
+MAX_OUTPUT_BYTES) is refused before it starts, with the rows, the size and an interval
+that fits, unless --allow-large-output.
 """
 
 from __future__ import annotations
@@ -24,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..cosim.master import DEFAULT_SPIN
+from ..cosim.master import DEFAULT_SPIN, MAX_OUTPUT_BYTES, MAX_OUTPUT_ROWS, OutputTooLarge
 from ._common import DeprecatedOption, build_or_reuse_fmus
 
 __all__ = ["add_parser", "run"]
@@ -70,6 +75,12 @@ def add_parser(subparsers):
     s.add_argument("--seed", type=int, default=None, help="noise seed (default 1)")
     s.add_argument("--fmu-dir", default="build/fmus", help="where the FMUs are built (default build/fmus)")
     s.add_argument("--out", default="simulation.csv", help="result CSV (default simulation.csv)")
+    s.add_argument("--output-interval", type=float, default=None, metavar="S",
+                   help="record every S seconds only (a multiple of the step; default: "
+                   "every step)")
+    s.add_argument("--allow-large-output", action="store_true",
+                   help="run even when the result would exceed 10 million rows or 1.07 GB "
+                   "(aspifmu.cosim.MAX_OUTPUT_ROWS, MAX_OUTPUT_BYTES)")
     s.add_argument("--realtime", action="store_true",
                    help="pace the run to wall-clock time (hardware in the loop) and print "
                         "its deadline misses and lateness")
@@ -168,6 +179,19 @@ def _setup(args):
     return fmus, plant, ctrl, reference, run["stop_time"], run["step"], algorithm, mode
 
 
+def _too_large(exc, stop, step):
+    """The refusal of a run whose result is too large, with the option that thins it."""
+    n = int(round(stop / step))
+    row_bytes = exc.nbytes / exc.rows
+    need = max(exc.every, math.ceil(n / (MAX_OUTPUT_ROWS - 1)),
+               math.ceil(n * row_bytes / (MAX_OUTPUT_BYTES - row_bytes)))
+    k = next(k for k in range(need, n + 1) if n % k == 0)
+    return (f"{n} steps of {step:g} s would record {exc.rows} rows, "
+            f"{exc.nbytes / 1e9:.3g} GB in memory (limit {MAX_OUTPUT_ROWS} rows, "
+            f"{MAX_OUTPUT_BYTES / 1e9:.3g} GB): record fewer with --output-interval "
+            f"{k * step:g} (a row every {k} steps) or more, or pass --allow-large-output")
+
+
 def run(args):
     """Run the co-simulation, write the CSV, print the summary; 0."""
     from ..cosim import write_csv
@@ -176,19 +200,28 @@ def run(args):
 
     fmus, plant, ctrl, reference, stop, step, algorithm, mode = _setup(args)
     stats = {}
-    res, track = run_loop(fmus, ctrl, plant, reference, stop, step, algorithm=algorithm,
-                          progress=True if args.progress else None, realtime=args.realtime,
-                          stats=stats, spin=args.spin)
+    try:
+        res, track = run_loop(fmus, ctrl, plant, reference, stop, step, algorithm=algorithm,
+                              progress=True if args.progress else None,
+                              realtime=args.realtime, stats=stats, spin=args.spin,
+                              output_interval=args.output_interval,
+                              allow_large_output=args.allow_large_output)
+    except OutputTooLarge as exc:
+        raise ValueError(_too_large(exc, stop, step)) from None
     write_csv(res, args.out)
+    every = stats["steps"] // (len(res) - 1)
     window = min(5.0, stop)
-    late = track["time"] >= stop - window - 0.5 * step
-    residual = np.max(np.abs(compensation_error(res, algorithm)))
+    late = track["time"] >= stop - window - 0.5 * step * every
+    # Jacobi pairs each u with the u_d of the row before, which thinning does not record
+    residual = (f"{np.max(np.abs(compensation_error(res, algorithm))):.3g} um"
+                if every == 1 or algorithm == "gauss-seidel" else "n/a (thinned Jacobi)")
     resets = (f", funnel resets: {int(res['controller.funnelResets'][-1])}"
               if "controller.funnelResets" in res.dtype.names else "")
-    print(f"mode {mode}, {algorithm}, {len(res) - 1} steps of {step:g} s: "
+    thinned = f", a row every {every} steps" if every > 1 else ""
+    print(f"mode {mode}, {algorithm}, {stats['steps']} steps of {step:g} s{thinned}: "
           f"max |x - xd| {np.max(np.abs(track['e'])):.4g} um "
           f"(last {window:g} s: {np.max(np.abs(track['e'][late])):.4g} um), "
-          f"max |u - ud| {residual:.3g} um, "
+          f"max |u - ud| {residual}, "
           f"max |v| {np.max(np.abs(track['v'])):.3g} A, "
           f"in funnel: {'yes' if np.all(track['inFunnel']) else 'no'}{resets}")
     if args.realtime:

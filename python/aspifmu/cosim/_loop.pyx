@@ -275,12 +275,13 @@ def run(const size_t[::1] comp, const size_t[::1] do_step,
         const Py_ssize_t[::1] get_lo, const Py_ssize_t[::1] get_hi,
         double[::1] vals, const double[::1] times, double h,
         const double[:, ::1] ext, const Py_ssize_t[::1] ext_slots,
-        size_t result, Py_ssize_t row_stride,
+        size_t result, Py_ssize_t row_stride, Py_ssize_t rec_every,
         const Py_ssize_t[::1] rec_slot, const Py_ssize_t[::1] rec_off, const int[::1] rec_kind,
         bint jacobi, bint rollback, int max_retries,
         object tick, Py_ssize_t tick_every,
         bint realtime, double spin, double[::1] lateness, double[:, ::1] do_step_time):
-    """Run the macro steps 0..n-1 (n = len(times) - 1) and write rows 0..n of the result.
+    """Run the macro steps 0..n-1 (n = len(times) - 1) and write rows 0..n/rec_every of the
+    result: row j after step j*rec_every - 1 (rec_every divides n).
 
     Batch b of the sets moves set_vr[set_vr_lo[b]:set_vr_lo[b+1]] with the slots at the
     same positions of set_slots; instance i's set batches are set_lo[i]:set_hi[i] (gets
@@ -359,10 +360,11 @@ def run(const size_t[::1] comp, const size_t[::1] do_step,
                 r = _macro_step(&c, times[k], h)
                 if r != R_OK:
                     break
-                _record(c.vals, nrec, &rec_slot[0] if nrec else NULL,
-                        &rec_off[0] if nrec else NULL, &rec_kind[0] if nrec else NULL,
-                        res + (k + 1) * row_stride)
                 k += 1
+                if k % rec_every == 0:
+                    _record(c.vals, nrec, &rec_slot[0] if nrec else NULL,
+                            &rec_off[0] if nrec else NULL, &rec_kind[0] if nrec else NULL,
+                            res + (k // rec_every) * row_stride)
                 if tick_every > 0 and k % tick_every == 0 and k < n:
                     with gil:
                         tick(k)

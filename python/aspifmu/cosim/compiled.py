@@ -42,9 +42,9 @@ def _batches(seq, which):
 
 
 def run_compiled(seq, vals, result, rec_names, rec_slots, ext, ext_slots, times, h, jacobi,
-                 rollback, max_retries, progress, info, realtime=False, spin=0.0):
-    """Write rows 0..n of the structured ``result`` (its "time" column excepted) from the
-    slot values; arguments as ``stepping.run_steps``. info receives retries, substeps,
+                 rollback, max_retries, progress, info, realtime=False, spin=0.0, every=1):
+    """Write rows 0..n/every of the structured ``result`` (its "time" column excepted) from
+    the slot values at every ``every``-th step; arguments as ``stepping.run_steps``. info receives retries, substeps,
     loop_time and, with ``realtime``, the pacing figures (see ``simulate``, also for
     ``spin``)."""
     n = len(times) - 1
@@ -74,7 +74,7 @@ def run_compiled(seq, vals, result, rec_names, rec_slots, ext, ext_slots, times,
             comp, do_step, get_state, set_state, states, *set_arrays, *get_arrays,
             np.ascontiguousarray(vals), np.ascontiguousarray(times), h,
             np.ascontiguousarray(ext, dtype=np.float64), np.asarray(ext_slots, np.intp),
-            result.ctypes.data, result.dtype.itemsize,
+            result.ctypes.data, result.dtype.itemsize, int(every),
             np.asarray(rec_slots, dtype=np.intp), rec_off, rec_kind,
             bool(jacobi), bool(rollback), int(max_retries), bar.tick, tick_every,
             bool(realtime), float(spin), lateness, do_step_time)

@@ -18,16 +18,53 @@ from .inputs import input_values
 from .stepping import run_steps
 from .system import System
 
-__all__ = ["simulate", "memory_per_step", "DEFAULT_SPIN"]
+__all__ = ["simulate", "memory_per_step", "output_size", "OutputTooLarge", "DEFAULT_SPIN",
+           "MAX_OUTPUT_ROWS", "MAX_OUTPUT_BYTES"]
 
 # seconds of each paced wait that are busy-waited (see simulate)
 DEFAULT_SPIN = 1e-3
+
+#: The largest result ``simulate`` returns unless ``allow_large_output=True``: rows and
+#: bytes of the structured array (a CSV of it is about 3 times larger).
+MAX_OUTPUT_ROWS = 10_000_000
+MAX_OUTPUT_BYTES = 2**30
+
+
+class OutputTooLarge(ValueError):
+    """A run whose result would exceed `MAX_OUTPUT_ROWS` or `MAX_OUTPUT_BYTES`: ``rows``,
+    ``nbytes`` and the ``every`` (steps per recorded row) it was asked with."""
+
+    def __init__(self, message, rows, nbytes, every):
+        super().__init__(message)
+        self.rows, self.nbytes, self.every = rows, nbytes, every
+
+
+def output_size(n_steps, every, itemsize):
+    """(rows, bytes) of the result of `n_steps` steps recording every `every`-th one."""
+    rows = n_steps // every + 1
+    return rows, rows * itemsize
+
+
+def _steps_per_row(output_interval, h, n):
+    """Steps per recorded row for ``output_interval`` (None: every step)."""
+    if output_interval is None:
+        return 1
+    dt = float(output_interval)
+    every = int(round(dt / h)) if math.isfinite(dt) and dt > 0 else 0
+    if every < 1 or abs(every * h - dt) > 1e-9 * dt:
+        raise ValueError(f"output_interval = {output_interval!r}: must be a positive "
+                         f"multiple of step_size = {h!r}")
+    if n % every:
+        raise ValueError(f"output_interval = {output_interval!r}: the run's {n} steps are "
+                         f"not a multiple of its {every} steps; choose a stop time or "
+                         "interval that divide")
+    return every
 
 
 def simulate(system, stop_time, step_size, start_time=0.0, algorithm="gauss-seidel",
              order=None, outputs=None, rollback=False, max_retries=8, progress=None,
              debug_logging=False, stats=None, engine="compiled", realtime=False,
-             spin=DEFAULT_SPIN):
+             spin=DEFAULT_SPIN, output_interval=None, allow_large_output=False):
     """Run a fixed-step co-simulation of ``system`` from start_time to stop_time.
 
     algorithm: "gauss-seidel" (default) or "jacobi"; order: explicit Gauss-Seidel order
@@ -53,10 +90,15 @@ def simulate(system, stop_time, step_size, start_time=0.0, algorithm="gauss-seid
     (default 1 ms, the whole wait of a 1 kHz step on a light model: an operating system
     wakes a sleeping thread, and a hypervisor an idle virtual CPU, late by up to
     milliseconds; docs/realtime.md); 0 sleeps through every wait (no busy CPU, more
-    deadline misses).
+    deadline misses);
+    output_interval: record every k-th communication point only, k = output_interval /
+    step_size (a whole number dividing the run's steps; default None: every one);
+    allow_large_output: run even when the result would exceed `MAX_OUTPUT_ROWS` rows or
+    `MAX_OUTPUT_BYTES` bytes (by default such a run raises `OutputTooLarge`, a
+    ValueError, before anything is instantiated).
 
     Returns a numpy structured array with a ``time`` column and one column per recorded
-    variable; row k holds the values at t_k = start_time + k*step_size.
+    variable; row j holds the values at t_(j*k) = start_time + j*k*step_size.
     """
     if not isinstance(system, System):
         raise TypeError("simulate: the first argument must be a System")
@@ -114,8 +156,16 @@ def simulate(system, stop_time, step_size, start_time=0.0, algorithm="gauss-seid
     # the result (and the external inputs) are held in memory: refuse what cannot fit
     # before instantiating anything (a typo in the step size, e.g. 1e-9 for 1e-3)
     dtype = _result_dtype(system, rec)
-    need = (n + 1) * memory_per_step(dtype.itemsize, len(rec), len(system.inputs),
-                                     len(names), engine, realtime)
+    every = _steps_per_row(output_interval, h, n)
+    rows, nbytes = output_size(n, every, dtype.itemsize)
+    if not allow_large_output and (rows > MAX_OUTPUT_ROWS or nbytes > MAX_OUTPUT_BYTES):
+        raise OutputTooLarge(
+            f"{n} steps of {h:g} s recording {len(rec)} variables make a result of {rows} "
+            f"rows, {nbytes / 1e9:.3g} GB (limit {MAX_OUTPUT_ROWS} rows, "
+            f"{MAX_OUTPUT_BYTES / 1e9:.3g} GB): record every k-th step with output_interval "
+            "= k * step_size, or pass allow_large_output=True", rows, nbytes, every)
+    need = (n + 1) * memory_per_step(0, len(rec), len(system.inputs), len(names), engine,
+                                     realtime) + nbytes
     avail = _physical_memory()
     if avail is not None and need > 0.5 * avail:
         raise ValueError(
@@ -216,16 +266,16 @@ def simulate(system, stop_time, step_size, start_time=0.0, algorithm="gauss-seid
         args = (rec_slots, ext, ext_slots, times, h, algorithm == "jacobi", rollback,
                 int(max_retries), progress, info)
         if engine == "compiled":
-            result = np.empty(n + 1, dtype=dtype)
+            result = np.empty(rows, dtype=dtype)
             run_compiled(seq, vals, result, dtype.names[1:], *args, realtime=realtime,
-                         spin=spin)
+                         spin=spin, every=every)
         else:
-            out = np.empty((n + 1, len(rec)))
+            out = np.empty((rows, len(rec)))
             out[0] = vals[rec_slots]
-            run_steps(seq, vals, out, *args)
+            run_steps(seq, vals, out, *args, every=every)
             result = _result_from_rows(out, dtype)
             del out
-        result["time"] = times
+        result["time"] = times[::every]
         info["wall_time"] = _time.perf_counter() - t_wall
         if stats is not None:
             stats.update(info)

@@ -26,10 +26,10 @@ class _Discard(Exception):
 
 
 def run_steps(seq, vals, out, rec_slots, ext, ext_slots, times, h, jacobi, rollback,
-              max_retries, progress, info):
+              max_retries, progress, info, every=1):
     """Run every macro step. seq: [(instance, set batches, get batches)] in the stepping
-    order; vals: current value of every slot; out[k] receives vals[rec_slots] at t_k (row 0
-    is filled by the caller); ext[k]: the external inputs at t_k, for the slots ext_slots;
+    order; vals: current value of every slot; out[j] receives vals[rec_slots] at
+    t_(j*every) (row 0 is filled by the caller); ext[k]: the external inputs at t_k, for the slots ext_slots;
     info: receives the counts "retries" and "substeps" and "loop_time" (s)."""
     n = len(times) - 1
     tlist = times.tolist()
@@ -105,7 +105,8 @@ def run_steps(seq, vals, out, rec_slots, ext, ext_slots, times, h, jacobi, rollb
                         raise exhausted_error(d.inst, d2.t, d2.h, max_retries, h) from None
             else:
                 sweep(t, h)
-            out[k + 1] = vals[rec_slots]
+            if (k + 1) % every == 0:
+                out[(k + 1) // every] = vals[rec_slots]
             if (k + 1) % _TICK_STEPS == 0:
                 bar.tick(k + 1)
         bar.finish()
