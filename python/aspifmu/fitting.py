@@ -17,7 +17,7 @@ products slower, not faster.
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
-from typing import Any, Dict, Optional, Tuple
+from typing import Any, Dict, List, Optional, Tuple
 
 import numpy as np
 from scipy.linalg import lapack
@@ -27,6 +27,7 @@ from threadpoolctl import threadpool_limits
 from . import _core
 from .operators import _series, hysteresis
 from .params import AspiParameters, _as_scalar
+from .records import MultiFit, as_records
 from .tau_search import DynamicFit, level_steps, search_log_tau
 
 __all__ = ["identify", "IdentificationReport", "DEFAULT_R1", "DEFAULT_P0_MIN"]
@@ -65,9 +66,14 @@ class IdentificationReport:
         True when ``|sum q Psi + g|`` reached R1 somewhere (then the NNLS
         fit is not exact for the saturated model)
     n_samples
-        number of samples used
+        number of samples used (of all records)
     x_model, e_m
-        the prediction and eq. 87's error series (%)
+        the prediction and eq. 87's error series (%), the records one after the other
+    record_starts
+        where each record begins in those series ([0] for one series)
+    x0_records
+        each record's initial displacement (several records with dt; x0 is then the
+        first one's), None otherwise
     """
 
     model_error_percent: float
@@ -82,6 +88,8 @@ class IdentificationReport:
     n_samples: int
     x_model: np.ndarray = field(repr=False)
     e_m: np.ndarray = field(repr=False)
+    record_starts: List[int] = field(default_factory=lambda: [0])
+    x0_records: Optional[List[float]] = None
 
     def to_dict(self) -> Dict[str, Any]:
         """The scalar entries (no series), e.g. for JSON."""
@@ -113,45 +121,56 @@ def _triangle(M: np.ndarray) -> np.ndarray:
     return _qr_r(np.asfortranarray(np.vstack(parts)), True)
 
 
-def _nnls_work(M: np.ndarray, free: Optional[int] = None) -> Tuple[np.ndarray, float]:
+def _nnls_work(M: np.ndarray, free=None) -> Tuple[np.ndarray, float]:
     """min ||A y - b|| over y >= 0 for the F-ordered work matrix M = [A | b] (overwritten).
 
     A Householder QR of M (_triangle) reduces the tall problem to a small square one,
     [R | Q^T b], on which scipy's NNLS runs; the last diagonal entry of R is the part of
     b no combination of columns can reach. Columns are scaled to unit norm in the small
     system (norms are those of A, since Q is orthogonal), which keeps y >= 0. The
-    coefficient of column `free` may take either sign (a +-column pair in the NNLS).
-    Returns (y, residual norm)."""
+    coefficients of the columns `free` (an index or a sequence) may take either sign (a
+    +-column pair in the NNLS). Returns (y, residual norm)."""
     k = M.shape[1] - 1
     R = _triangle(M)
     Rk, qb, tail = R[:k, :k], R[:k, k], R[k, k]
-    if free is not None:
+    free = [] if free is None else list(np.atleast_1d(free))
+    if free:
         Rk = np.column_stack([Rk, -Rk[:, free]])
     scale = np.linalg.norm(Rk, axis=0)
     scale[scale == 0.0] = 1.0
     y, rnorm = nnls(Rk / scale, qb, maxiter=50 * (Rk.shape[1] + 1))
     y = y / scale
-    if free is not None:
-        y[free] -= y[-1]
-        y = y[:-1]
+    if free:
+        y[free] -= y[k:]
+        y = y[:k]
     return y, float(np.hypot(rnorm, tail))
 
 
 def _check_inputs(v, x, dt, x0, tau_bounds, n_columns):
-    v = _series(v, "v")
-    x = _series(x, "x")
-    if v.size != x.size:
-        raise ValueError(f"v and x: lengths differ ({v.size} vs {x.size}); give one x per v sample")
+    """The records as lists of float series (one series: a list of one), whether several
+    were given, dt, each record's x0 (None: identify it) and the tau bounds; ValueError
+    naming what to fix."""
+    vs, xs, many = as_records(v, x)
+    names = [(f"v[{i}]", f"x[{i}]") if many else ("v", "x") for i in range(len(vs))]
+    vs = [_series(a, nv) for a, (nv, _nx) in zip(vs, names, strict=True)]
+    xs = [_series(a, nx) for a, (_nv, nx) in zip(xs, names, strict=True)]
+    for a, b, (nv, nx) in zip(vs, xs, names, strict=True):
+        if a.size != b.size:
+            raise ValueError(f"{nv} and {nx}: lengths differ ({a.size} vs {b.size}); give one "
+                             "x per v sample")
+        if a.size < 2:
+            raise ValueError(f"{nv}: a record needs at least 2 samples")
+    total = sum(a.size for a in vs)
     needed = max(10, 2 * n_columns)
-    if v.size < needed:
-        raise ValueError(f"v: {v.size} samples are too few to fit {n_columns} weights "
+    if total < needed:
+        raise ValueError(f"v: {total} samples are too few to fit {n_columns} weights "
                          f"(give at least {needed}, better thousands over several reversals)")
-    if not np.any(x != 0.0):
+    if not any(np.any(b != 0.0) for b in xs):
         raise ValueError("x: all samples are 0; nothing to fit")
     if dt is None:
         if x0 is not None:
             raise ValueError("x0: an initial state only makes sense with dynamics; give dt too")
-        return v, x, None, None, None
+        return vs, xs, many, None, [None] * len(vs), None
     dt = _as_scalar(dt, "dt")
     if not (np.isfinite(dt) and dt > 0.0):
         raise ValueError(f"dt = {dt}: the sample time must be finite and > 0 (seconds)")
@@ -161,11 +180,19 @@ def _check_inputs(v, x, dt, x0, tau_bounds, n_columns):
         lo = hi = float("nan")
     if not (np.isfinite(lo) and np.isfinite(hi) and 0.0 < lo < hi):
         raise ValueError(f"tau_bounds = {tau_bounds!r}: need two numbers 0 < low < high (seconds)")
-    if x0 is not None:
-        x0 = _as_scalar(x0, "x0")
-        if not np.isfinite(x0):
-            raise ValueError(f"x0 = {x0}: must be finite")
-    return v, x, dt, x0, (lo, hi)
+    if x0 is None:
+        x0s = [None] * len(vs)
+    elif many:
+        if np.ndim(x0) != 1 or len(x0) != len(vs):
+            raise ValueError(f"x0: give one initial displacement (or None) per record "
+                             f"({len(vs)} records)")
+        x0s = [None if a is None else _as_scalar(a, f"x0[{i}]") for i, a in enumerate(x0)]
+    else:
+        x0s = [_as_scalar(x0, "x0")]
+    for i, a in enumerate(x0s):
+        if a is not None and not np.isfinite(a):
+            raise ValueError(f"x0{f'[{i}]' if many else ''} = {a}: must be finite")
+    return vs, xs, many, dt, x0s, (lo, hi)
 
 
 def identify(v, x, r, c, dt: Optional[float] = None, *, x0: Optional[float] = None,
@@ -174,10 +201,14 @@ def identify(v, x, r, c, dt: Optional[float] = None, *, x0: Optional[float] = No
              structure: str = "aspi") -> Tuple[AspiParameters, IdentificationReport]:
     """Fit the ASPI weights (and, with dt, the time constant tau) to samples (v, x).
 
-    v: input current per sample (A); x: measured displacement per sample (um);
+    v: input current per sample (A); x: measured displacement per sample (um); or
+    several records, v and x lists of series, fitted with one set of weights and one
+    tau, each record from its own initial state (aspifmu.records: operators from memory
+    0 at its first input, its own x0);
     r: play thresholds r_1..r_n (A, the r_0 = 0 play is the linear term p0);
     c: shift slopes c_1..c_m; dt: sample time (s), None for a quasi-static fit;
-    x0: the initial displacement if known (identified otherwise; dt only);
+    x0: the initial displacement if known (identified otherwise; dt only; for several
+    records a list with one value or None per record);
     tau_bounds: search range of tau (s); R1: the fixed saturation bound;
     p0_min: lower bound on p0 (a valid model needs p0 > 0; data that a quasi-static fit
     cannot explain may push p0 there, flagged as report.p0_at_bound);
@@ -206,35 +237,48 @@ def _identify(v, x, r, c, dt, x0, tau_bounds, R1, p0_min, structure):
                               g1=0.0, g2=0.0, R1=R1)
     # the PI model's regressors are v and the plays: the first 1 + n columns
     n_weights = 1 + n_play if structure == "pi" else template.core().n_regressors
-    v, x, dt, x0, bounds = _check_inputs(v, x, dt, x0, tau_bounds,
-                                         n_weights + (0 if dt is None or x0 is not None else 2))
+    n_free = 0 if dt is None or x0 is not None else len(as_records(v, x)[0])
+    vs, xs, many, dt, x0s, bounds = _check_inputs(v, x, dt, x0, tau_bounds,
+                                                  n_weights + 2 * n_free)
     p0_min = _as_scalar(p0_min, "p0_min")
     if not (np.isfinite(p0_min) and p0_min > 0.0):
         raise ValueError(f"p0_min = {p0_min}: must be finite and > 0 (a valid model needs p0 > 0)")
-    C = np.asfortranarray(_core.regressors(template.core(), v)[:, :n_weights])
+
+    def columns(series):  # every record's operators start from memory 0 (records.py)
+        return np.asfortranarray(_core.regressors(template.core(), series)[:, :n_weights])
+    Cs = [columns(a) for a in vs]
+    n_total = sum(a.size for a in vs)
     # p0 >= p0_min: solve for p0 - p0_min >= 0 against x minus the p0_min v contribution.
     shift0 = np.zeros(n_weights)
     shift0[0] = p0_min
 
     tau = None
-    x0_hat = None
+    x0_hat = [None] * len(vs)
     if dt is None:
-        M = np.empty((v.size, n_weights + 1), order="F")
-        M[:, :n_weights] = C
-        M[:, n_weights] = x - p0_min * C[:, 0]
+        M = np.empty((n_total, n_weights + 1), order="F")
+        row = 0
+        for C, xr in zip(Cs, xs, strict=True):
+            M[row:row + xr.size, :n_weights] = C
+            M[row:row + xr.size, n_weights] = xr - p0_min * C[:, 0]
+            row += xr.size
         lam, _ = _nnls_work(M)
         lam = lam + shift0
     else:
-        fit = DynamicFit(C, x, dt, p0_min, x0)
-        levels = [fit if d == 1 else DynamicFit(
-            np.asfortranarray(_core.regressors(template.core(), v[::d])[:, :n_weights]),
-            x[::d], dt * d, p0_min, x0) for d in level_steps(v.size)]
+        def level(d):
+            parts = [DynamicFit(C if d == 1 else columns(a[::d]), xr[::d], dt * d, p0_min, x0r)
+                     for C, a, xr, x0r in zip(Cs, vs, xs, x0s, strict=True)]
+            return MultiFit(parts) if many else parts[0]
+        levels = [level(d) for d in level_steps(n_total)]
+        fit = levels[-1]
         log_tau = search_log_tau(levels, np.log(bounds[0]), np.log(bounds[1]))
         y = fit.weights(log_tau)
         if y is None:  # the Gram matrix is not numerically positive definite
             y, _ = _nnls_work(fit.fill(log_tau), fit.free)
         lam = y[:n_weights] + shift0
-        x0_hat = float(y[n_weights]) if x0 is None else x0
+        if many:
+            x0_hat = fit.split(y)
+        else:
+            x0_hat = [float(y[n_weights]) if x0s[0] is None else x0s[0]]
         tau = float(np.exp(log_tau))
 
     p0_at_bound = bool(lam[0] <= p0_min * (1.0 + 1e-9))
@@ -243,10 +287,14 @@ def _identify(v, x, r, c, dt, x0, tau_bounds, R1, p0_min, structure):
                             g1=float(lam[-2]) if structure == "aspi" else 0.0,
                             g2=float(lam[-1]) if structure == "aspi" else 0.0, R1=R1)
 
-    unsat = C[:, 1 + n_play:] @ lam[1 + n_play:]
-    saturation_active = bool(np.any(np.abs(unsat) >= R1))
-    u_model = hysteresis(params, v)
-    x_model = u_model if dt is None else _core.filter_first_order(dt, tau, x0_hat, u_model)
+    saturation_active = any(bool(np.any(np.abs(C[:, 1 + n_play:] @ lam[1 + n_play:]) >= R1))
+                            for C in Cs)
+    x_models = []
+    for a, x0r in zip(vs, x0_hat, strict=True):
+        u_model = hysteresis(params, a)
+        x_models.append(u_model if dt is None else _core.filter_first_order(dt, tau, x0r, u_model))
+    x = np.concatenate(xs) if many else xs[0]
+    x_model = np.concatenate(x_models) if many else x_models[0]
     err = x - x_model
     xmax = float(np.max(np.abs(x)))
     e_m = 100.0 * err / xmax
@@ -256,7 +304,9 @@ def _identify(v, x, r, c, dt, x0, tau_bounds, R1, p0_min, structure):
     report = IdentificationReport(
         model_error_percent=float(np.max(np.abs(e_m))), rms_error=rms,
         rms_error_percent=100.0 * rms / xmax, residual_norm=float(np.linalg.norm(err)),
-        tau=tau, x0=x0_hat, tau_at_bound=tau_at_bound, p0_at_bound=p0_at_bound,
+        tau=tau, x0=x0_hat[0], tau_at_bound=tau_at_bound, p0_at_bound=p0_at_bound,
         saturation_active=saturation_active,
-        n_samples=int(v.size), x_model=x_model, e_m=e_m)
+        n_samples=int(x.size), x_model=x_model, e_m=e_m,
+        record_starts=[int(k) for k in np.cumsum([0] + [a.size for a in vs[:-1]])],
+        x0_records=x0_hat if many and dt is not None else None)
     return params, report

@@ -34,8 +34,8 @@ STEP_PER_TAU = 20.0
 #: current limits stay this fraction inside the model's monotone range
 LIMIT_MARGIN = 0.95
 _FIT_FIELDS = {"model_error_percent": float, "rms_error": float, "rms_error_percent": float,
-               "residual_norm": float, "n_samples": int, "x0": (float, type(None)),
-               "warnings": list}
+               "residual_norm": float, "n_samples": int, "n_records": int,
+               "x0": (float, type(None)), "x0_records": list, "warnings": list}
 _STRUCTURE_FIELDS = {"kind": str, "n_play": int, "n_shift": int, "rule": str,
                      "description": str}
 _FIELDS = ("format", "version", "aspi", "tau", "sample_time", "structure", "current_range",

@@ -53,11 +53,11 @@ _LEVEL_XTOL = 1e-5     # root tolerance on log tau of an intermediate level
 _ROOT_XTOL = 1e-8      # root tolerance on log tau on the full data (tau to 1e-8 relative)
 
 
-def gram_nnls(W: np.ndarray, free: Optional[int] = None) -> Tuple[np.ndarray, float]:
-    """min ||A y - b|| over y >= 0 (y[free] of either sign) from the Gram matrix W of
-    [A | b]; returns (y, the residual norm as the Gram gives it, which loses digits when
-    it is tiny against ``|b|``). None for y when the Gram matrix is not numerically positive
-    definite."""
+def gram_nnls(W: np.ndarray, free=None) -> Tuple[np.ndarray, float]:
+    """min ||A y - b|| over y >= 0 (y[free] of either sign; free an index or a sequence
+    of them) from the Gram matrix W of [A | b]; returns (y, the residual norm as the Gram
+    gives it, which loses digits when it is tiny against ``|b|``). None for y when the
+    Gram matrix is not numerically positive definite."""
     k = W.shape[0] - 1
     diag = np.diag(W)[:k]
     # a column that never moves (e.g. a threshold out of range) gets weight exactly 0
@@ -71,13 +71,14 @@ def gram_nnls(W: np.ndarray, free: Optional[int] = None) -> Tuple[np.ndarray, fl
         return None, float("nan")
     qb = solve_triangular(L, c / scale, lower=True, check_finite=False)
     R = L.T
-    pair = None if free is None or diag[free] == 0.0 else int(np.searchsorted(keep, free))
-    if pair is not None:
-        R = np.column_stack([R, -R[:, pair]])
+    free = [] if free is None else np.atleast_1d(free)
+    pairs = [int(np.searchsorted(keep, j)) for j in free if diag[j] != 0.0]
+    if pairs:
+        R = np.column_stack([R, -R[:, pairs]])
     z, rnorm = nnls(R, qb, maxiter=50 * (R.shape[1] + 1))
-    if pair is not None:
-        z[pair] -= z[-1]
-        z = z[:-1]
+    if pairs:
+        z[pairs] -= z[len(keep):]
+        z = z[:len(keep)]
     y = np.zeros(k)
     y[keep] = z / scale
     return y, float(np.sqrt(max(bb - qb @ qb, 0.0) + rnorm * rnorm))
@@ -147,6 +148,10 @@ class DynamicFit:
         self._solved = (s, y)
         if y is None:
             return float("nan")
+        return self.residual_slope(s, y)
+
+    def residual_slope(self, s: float, y: np.ndarray) -> float:
+        """f'(s) of the squared residual at fixed unknowns y (this fit's layout)."""
         w = y[:self.nw].copy()
         w[0] += self.p0_min
         c = y[self.nw] if self.x0 is None else self.x0

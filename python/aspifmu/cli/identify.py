@@ -1,4 +1,4 @@
-"""``aspifmu identify DATA.csv [--out PARAMS.json] [--report REPORT.json] [--quasi-static]
+"""``aspifmu identify DATA.csv [MORE.csv ...] [--out PARAMS.json] [--report REPORT.json] [--quasi-static]
 [--r ...] [--c ...] [--n-play N]``: fit the actuator to measured data and write its
 parameter file.
 
@@ -9,7 +9,9 @@ ignored; columns named otherwise are given by --time-col, --v-col, --x-col (a he
 name with or without its unit, any case). v[k] is the current applied from time[k] on, x[k] the displacement measured at
 time[k]. The sample time is taken from the time column (must be uniform) and the time
 constant tau is identified with the weights, unless --quasi-static. Thresholds r and
-slopes c not given are chosen from the measured current range (aspifmu.structure). Writes
+slopes c not given are chosen from the measured current range (aspifmu.structure).
+Several files are several records, each from its own initial state, fitted with one set
+of weights and one tau (aspifmu.records). Writes
 the parameter file (aspifmu.paramfile.ActuatorParameters: the ASPI model, tau, sample
 time, structure, current range, fit summary) and prints the summary.
 """
@@ -31,7 +33,9 @@ def add_parser(subparsers):
         description="Fit the ASPI weights and tau to a CSV with a header row naming the "
         "columns time, v and x (any case, optional units such as 'x [nm]', comma, "
         "semicolon or tab separated) and write the parameter file for 'aspifmu build'.")
-    i.add_argument("data", help="CSV file with a header row naming time, v, x")
+    i.add_argument("data", nargs="+",
+                   help="CSV file with a header row naming time, v, x; several files are "
+                   "several records, each from its own initial state, fitted together")
     i.add_argument("--out", default="params.json", help="parameter file (default: params.json)")
     i.add_argument("--report", default=None, help="also write the fit report as JSON here")
     i.add_argument("--quasi-static", action="store_true",
@@ -66,7 +70,8 @@ def run(args):
     if args.report:
         Path(args.report).write_text(json.dumps(rep.to_dict(), indent=2) + "\n")
     lo, hi = params.current_range
-    print(f"identified {rep.n_samples} samples: model error (eq. 87) "
+    records = f" in {len(args.data)} records" if len(args.data) > 1 else ""
+    print(f"identified {rep.n_samples} samples{records}: model error (eq. 87) "
           f"{rep.model_error_percent:.3f} %, rms {rep.rms_error:.4g} um"
           + (f", tau = {rep.tau:.6g} s" if rep.tau is not None else " (quasi-static)"))
     print(f"  current range {lo:.6g} .. {hi:.6g} A; {params.structure['description']}")
