@@ -2,7 +2,8 @@
 (python build.py [--platforms native|all] [--force] [--out DIR] [--update-sources] [IDS...]).
 
 The logic lives in aspifmu.fmubuild; this script only makes it runnable from a checkout
-without installing the package first (it needs fmpy, for the FMI headers, and markdown).
+without installing the package first (it needs markdown; the FMI headers are committed in
+fmu_src/include/, and CMakeLists.txt builds the same binaries without Python).
 --update-sources also rewrites the committed fmu_src/<Id>/modelDescription.xml.
 Exit status: 0 built, 1 a compile error (the compiler's output follows), 2 a missing
 dependency or an output folder that cannot be written (one line)."""
@@ -12,7 +13,7 @@ import sys
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
-REQUIRED = ("fmpy", "markdown")  # the build's imports beyond the standard library
+REQUIRED = ("markdown",)  # the build's imports beyond the standard library
 
 _missing = [name for name in REQUIRED if importlib.util.find_spec(name) is None]
 if _missing:

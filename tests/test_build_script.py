@@ -44,13 +44,13 @@ def test_build_leaves_the_sources_alone_and_update_sources_rewrites(tmp_path, mo
     assert {k for k in after if after[k] != before[k]} == {"AspiActuator/modelDescription.xml"}
 
 
-def test_build_py_without_fmpy_says_what_to_install(tmp_path):
-    # -S: no site-packages, so neither fmpy nor markdown can be imported
+def test_build_py_without_markdown_says_what_to_install(tmp_path):
+    # -S: no site-packages, so markdown cannot be imported (the FMI headers are committed)
     proc = subprocess.run([sys.executable, "-S", str(BUILD_PY), "--out", str(tmp_path)],
                           capture_output=True, text=True, timeout=60)
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1 and "fmpy" in lines[0] and "pip install" in lines[0], proc.stderr
+    assert len(lines) == 1 and "markdown" in lines[0] and "pip install" in lines[0], proc.stderr
     assert "Traceback" not in proc.stderr and not any(tmp_path.iterdir())
 
 

@@ -22,7 +22,7 @@ BINARIES = {"linux64": ".so", "win64": ".dll", "darwin64": ".dylib"}
 
 def fmi2_cosimulation_functions():
     """Every FMI2_Export function of fmi2Functions.h except the Model Exchange section."""
-    text = (fmubuild.fmpy_include_dir() / "fmi2Functions.h").read_text()
+    text = (fmubuild.fmi_include_dir() / "fmi2Functions.h").read_text()
     body = text[text.index("Common Functions", text.index("#define fmi2Version")):]
     me_start = body.index("Functions for FMI2 for Model Exchange")
     me_end = body.index("Functions for FMI2 for Co-Simulation", me_start)

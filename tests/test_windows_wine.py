@@ -73,7 +73,7 @@ def _windows_path(path: Path) -> str:
 
 def test_win64_dlls_reproduce_the_linux64_closed_loop(all_fmus, tmp_path):
     wine = _wine_or_skip()
-    include = [fmubuild.fmpy_include_dir(), LOOP_SOURCE.parent]
+    include = [fmubuild.fmi_include_dir(), LOOP_SOURCE.parent]
     native_exe = tmp_path / "closed_loop_host"
     native_compiler().executable([HOST, LOOP_SOURCE], include, native_exe, "the native test host", ["-ldl", "-lm"])
     windows_exe = tmp_path / "closed_loop_host.exe"

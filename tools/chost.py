@@ -11,7 +11,7 @@ import os
 import subprocess
 from pathlib import Path
 
-from aspifmu.fmubuild import cflags, fmpy_include_dir, fmu_src_dir, model_ids
+from aspifmu.fmubuild import cflags, fmi_include_dir, fmu_src_dir, model_ids
 
 __all__ = ["HERE", "SANITIZE", "build_fmu_binary", "build_host", "model_ids"]
 
@@ -33,7 +33,7 @@ def build_fmu_binary(model_id: str, out: Path, extra=()) -> Path:
     src = fmu_src_dir()
     files = sorted((src / "sources").glob("*.c")) + sorted((src / model_id).glob("*.c"))
     _run([os.environ.get("CC", "gcc"), *C_FLAGS, *SHARED, *extra, "-I", src / "sources", "-I", src / model_id,
-          "-I", fmpy_include_dir(), *files, "-o", out, *cflags.FMU_LINK_FLAGS["linux"]])
+          "-I", fmi_include_dir(), *files, "-o", out, *cflags.FMU_LINK_FLAGS["linux"]])
     return out
 
 
@@ -46,6 +46,6 @@ def build_host(c_file: str, out: Path, extra=(), closed_loop=False) -> Path:
     if closed_loop:
         from aspifmu.bench.cloop import LOOP_SOURCE
         loop = ["-I", LOOP_SOURCE.parent, LOOP_SOURCE]
-    _run([os.environ.get("CC", "gcc"), *flags, *extra, "-I", fmu_src_dir() / "sources", "-I", fmpy_include_dir(),
+    _run([os.environ.get("CC", "gcc"), *flags, *extra, "-I", fmu_src_dir() / "sources", "-I", fmi_include_dir(),
           HERE / c_file, *loop, "-o", out, "-ldl", "-lm"])
     return out

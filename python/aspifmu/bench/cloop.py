@@ -38,11 +38,11 @@ def compile_cloop(out_dir: str):
     in out_dir; returns (ctypes library, None) or (None, why it could not be built)."""
     import fmpy
 
-    from ..fmubuild import fmpy_include_dir
+    from ..fmubuild import fmi_include_dir
     from ..fmubuild.compiler import native_compiler
     lib = os.path.join(out_dir, "cloop" + fmpy.sharedLibraryExtension)
     try:
-        native_compiler().shared_library(_SOURCES, [fmpy_include_dir()], lib, "cloop.c",
+        native_compiler().shared_library(_SOURCES, [fmi_include_dir()], lib, "cloop.c",
                                          libraries=[] if os.name == "nt" else ["-ldl"])
     except RuntimeError as exc:
         return None, str(exc)[:300]

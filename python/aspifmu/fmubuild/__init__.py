@@ -34,7 +34,7 @@ setup.py), `compiler` (``$CC`` and zig), `platforms`, `table` (the table reader)
 from .builder import build_fmu, build_fmus
 from .description import LOG_CATEGORIES, model_description_xml
 from .platforms import PLATFORMS, native_platform, resolve_platforms
-from .sources import fmpy_include_dir, fmu_src_dir, model_ids
+from .sources import fmi_include_dir, fmu_src_dir, model_ids
 from .table import ModelInfo, Variable, build_table_reader, model_table, read_model
 
 __all__ = [
@@ -45,7 +45,7 @@ __all__ = [
     "build_table_reader",
     "build_fmu",
     "build_fmus",
-    "fmpy_include_dir",
+    "fmi_include_dir",
     "fmu_src_dir",
     "model_description_xml",
     "model_ids",

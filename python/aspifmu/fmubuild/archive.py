@@ -5,7 +5,7 @@ import hashlib
 import zipfile
 from pathlib import Path
 
-from .sources import fmpy_include_dir
+from .sources import FMI_VERSIONS, fmi_include_dir
 
 __all__ = ["build_digest", "zip_add"]
 
@@ -33,7 +33,8 @@ def build_digest(model_id: str, files: list[Path], extra: list[Path], toolchains
     h = hashlib.sha256()
     h.update("\n".join(toolchains).encode())
     h.update(model_id.encode())
-    for p in _build_code() + [fmpy_include_dir() / "fmi2Functions.h"] + files + extra:
+    headers = [p for v in FMI_VERSIONS for p in sorted(fmi_include_dir(v).glob("*.h"))]
+    for p in _build_code() + headers + files + extra:
         h.update(p.name.encode() + b"\0")
         h.update(p.read_bytes() if p.is_file() else b"<missing>")
         h.update(b"\0")
