@@ -1,7 +1,8 @@
 /* model.c of the AspiController FMU: the exact inverse compensator v = Pi^-1[u_d] of the
  * estimated ASPI model (docs/model.md §4) and the prescribed performance adaptive law
- * (docs/model.md §8, ppc.h) with its gains scaled to tauModel (docs/timescale.md), behind
- * the glue's model interface (model.h).
+ * (docs/model.md §8, ppc.h) with its gains scaled to tauModel (docs/timescale.md), or
+ * (mode 2) the inverse + feedforward + PI baseline (pi_baseline.h), behind the glue's
+ * model interface (model.h).
  *
  * Timing (sampled data): doStep(t, h) reads the inputs x, xd, dxd as samples at t,
  * computes u_d and v = Pi^-1[u_d] for the step [t, t + h), exposes them as outputs after
@@ -24,13 +25,16 @@
 #include "hysteresis.h"
 #include "inverse.h"
 #include "model.h"
+#include "pi_baseline.h"
 #include "ppc.h"
 
 typedef struct {
     /* parameters */
     AspiParams est;     /* the estimated model Pi^ used by the inverse */
     PpcParams ppc;      /* as set: the gains at the paper's time scale (ASPI_PPC_TAU_REF) */
-    int mode;           /* 0: compensator only, 1: prescribed performance adaptive control */
+    int mode;           /* 0: compensator only, 1: prescribed performance adaptive control,
+                         * 2: inverse + feedforward + PI baseline (pi_baseline.h) */
+    double piSpeed;     /* mode 2: closed-loop time constant tauModel / piSpeed */
     /* inputs */
     double x, xd, dxd;
     /* outputs */
@@ -45,6 +49,7 @@ typedef struct {
     PpcParams eff;      /* the law's parameters: ppc scaled to ppc.tauModel (outputs *Eff) */
     AspiMemory mem;     /* memory of Pi^ at the last committed v */
     PpcState st;
+    PiState pi;         /* mode 2: the integral and the gains in effect (zero otherwise) */
     double t0;          /* start time: rho is a function of t - t0 */
 } ControllerData;
 
@@ -85,9 +90,15 @@ static const ModelVariable variables[] = {
               "largest step of the documented range without a sample of delay (Gauss-Seidel)"),
     EFFECTIVE("stepLimitDelayed", stepLimitDelayed, 33, "s",
               "largest step of the documented range with one sample of delay (Jacobi)"),
+    REAL_OUTPUT("piIntegral", pi.integral, 40, "um",
+        "mode 2: integral action I of the PI, u_d = xd + tauFf dxd - piKp e - I (0 otherwise)"),
+    REAL_OUTPUT("piKp", pi.gains.kp, 41, "",
+        "mode 2: proportional gain in effect at this step (pole placement, pi_baseline.h; 0 otherwise)"),
+    REAL_OUTPUT("piKi", pi.gains.ki, 42, "1/s",
+        "mode 2: integral gain in effect at this step (0 otherwise)"),
     BOOLEAN_OUTPUT("inFunnel", inFunnel, 0, 1.0,
-                   "false at a sample at which the error had reached or left the funnel (mode 1: "
-                   "the funnel was then re-initialised)"),
+                   "false at a sample at which the error had reached or left the funnel (modes 1 "
+                   "and 2: the funnel was then re-initialised; in mode 2 it is only monitored)"),
     BOOLEAN_OUTPUT("saturated", saturated, 1, 0.0,
                    "true in a saturation episode: from a sample cut at vMin or vMax until the command has "
                    "stayed inside for tauModel"),
@@ -97,7 +108,11 @@ static const ModelVariable variables[] = {
                    "evaluations of Pi^_k the inverse used at this sample (at most 64)"),
 
     INTEGER_PARAMETER("mode", mode, 0, 1.0,
-                      "0 = compensator only (v = Pi^-1[xd]), 1 = prescribed performance adaptive control"),
+                      "0 = compensator only (v = Pi^-1[xd]), 1 = prescribed performance adaptive control, "
+                      "2 = baseline: v = Pi^-1[xd + tauFf dxd - piKp e - piIntegral] (inverse, feedforward, PI)"),
+    REAL_PARAMETER("piSpeed", piSpeed, 640, 2.5, "",
+                   "mode 2: the PI's closed-loop time constant is tauModel / piSpeed (>= 1; gains by "
+                   "pole placement for the sampled first-order actuator, docs/model.md §8.6)"),
 
     /* the estimated model Pi^, default: the identified actuator (docs/model.md §2) */
     ASPI_MODEL_VARIABLES(est, "estimated model: "),
@@ -133,6 +148,7 @@ static void reset(void *data)
     ControllerData *d = (ControllerData *)data;
     aspi_memory_reset(&d->mem);
     ppc_reset(&d->ppc, &d->st);
+    memset(&d->pi, 0, sizeof d->pi);
     d->t0 = 0.0;
 }
 
@@ -176,14 +192,27 @@ static void sample(ControllerData *d, double t, double h, int advance, char *msg
     int exited, cut;
     ppc_evaluate(&d->eff, &d->st, tl, h, d->x, d->xd, d->dxd, &smp);
     exited = smp.clipped;
-    if (advance && exited && d->mode == 1) {
+    if (advance && exited && d->mode != 0) {
+        double zeta = d->st.zetaHat, a = d->st.aHat;
         note(msg, msg_size, "inFunnel: at t = %g the tracking error e = %g reached or left the "
              "funnel (%g, %g); the performance function is re-initialised from the error",
              t, smp.e1, smp.funnelLow, smp.funnelUp);
         ppc_reinit(&d->eff, &d->st, tl, smp.e1, smp.zetaCap);
+        if (d->mode == 2) {
+            /* mode 2 only monitors the funnel: re-initialised for counting, the estimates
+             * (unused) left at their initial values */
+            d->st.zetaHat = zeta;
+            d->st.aHat = a;
+        }
         ppc_evaluate(&d->eff, &d->st, tl, h, d->x, d->xd, d->dxd, &smp);
     }
-    d->ud = d->mode == 1 ? smp.ud : d->xd;
+    if (d->mode == 2) {
+        if (d->pi.gains.h != h || !(d->pi.gains.tauFf > 0.0))  /* new step size, or none yet */
+            d->pi.gains = pi_gains(d->eff.tauModel, d->piSpeed, h);
+        d->ud = pi_command(&d->pi, smp.e1, d->xd, d->dxd);
+    } else {
+        d->ud = d->mode == 1 ? smp.ud : d->xd;
+    }
     if (advance)
         inv = aspi_inverse_step(&d->est, &d->mem, d->ud, d->eff.vMin, d->eff.vMax);
     else
@@ -219,6 +248,8 @@ static void sample(ControllerData *d, double t, double h, int advance, char *msg
         }
         if (d->mode == 1)
             ppc_adapt(&d->eff, &d->st, &smp, h, cut);
+        else if (d->mode == 2)
+            pi_integrate(&d->pi, smp.e1, h, inv.status == ASPI_INV_BELOW ? -1 : (cut ? 1 : 0));
     }
     d->saturated = advance ? d->st.saturated : cut;
     d->funnelResets = d->st.funnelResets;
@@ -231,11 +262,13 @@ static int check_parameters(const ControllerData *d, char *msg, size_t msg_size)
         return MODEL_ERROR;
     if (ppc_params_check(&d->ppc, msg, msg_size) != 0)
         return MODEL_ERROR;
-    if (d->mode != 0 && d->mode != 1) {
-        snprintf(msg, msg_size, "mode = %d: must be 0 (compensator only) or 1 (adaptive control)",
-                 d->mode);
+    if (d->mode < 0 || d->mode > 2) {
+        snprintf(msg, msg_size, "mode = %d: must be 0 (compensator only), 1 (adaptive control) or "
+                 "2 (inverse + PI baseline)", d->mode);
         return MODEL_ERROR;
     }
+    if (pi_params_check(d->piSpeed, msg, msg_size) != 0)
+        return MODEL_ERROR;
     return check_inputs(d, msg, msg_size);
 }
 
@@ -258,6 +291,7 @@ static int initialize(void *data, double t0, char *msg, size_t msg_size)
     set_limits(d);
     aspi_memory_reset(&d->mem);
     ppc_reset(&d->eff, &d->st);
+    memset(&d->pi, 0, sizeof d->pi);
     d->t0 = t0;
     msg[0] = '\0';
     sample(d, t0, 0.0, 0, msg, msg_size);
@@ -272,6 +306,7 @@ static int validate_state(const void *data, double t0, char *msg, size_t msg_siz
     const PpcParams *p = &d->eff;
     ControllerData expect;
     PpcState initial;
+    PiState zero;
     if (check_parameters(d, msg, msg_size) != MODEL_OK)
         return MODEL_ERROR;
     if (aspi_memory_check(&d->est, &d->mem, msg, msg_size) != 0)
@@ -286,9 +321,15 @@ static int validate_state(const void *data, double t0, char *msg, size_t msg_siz
     if (ppc_state_check(p, &d->st, msg, msg_size) != 0)
         return MODEL_ERROR;
     ppc_reset(p, &initial);
-    if (d->mode == 0 && (d->st.zetaHat != initial.zetaHat || d->st.aHat != initial.aHat ||
-                         d->st.DHat != initial.DHat || d->st.funnelResets != 0))
-        return model_error(msg, msg_size, "mode = 0 (no adaptation) but the estimates moved");
+    if (d->mode != 1 && (d->st.zetaHat != initial.zetaHat || d->st.aHat != initial.aHat ||
+                         d->st.DHat != initial.DHat || (d->mode == 0 && d->st.funnelResets != 0)))
+        return model_error(msg, msg_size, "mode = %d (no adaptation) but the estimates moved", d->mode);
+    memset(&zero, 0, sizeof zero);
+    if (d->mode == 2 ? pi_state_check(&d->pi, p->tauModel, d->piSpeed, msg, msg_size) != 0
+                     : memcmp(&zero, &d->pi, sizeof zero) != 0)
+        return d->mode == 2 ? MODEL_ERROR
+                            : model_error(msg, msg_size, "mode = %d but the PI's integral or gains "
+                                          "(piIntegral = %g) are not 0", d->mode, d->pi.integral);
     if (d->funnelResets != d->st.funnelResets || (unsigned)d->saturated > 1u ||
         (unsigned)d->inFunnel > 1u)
         return model_error(msg, msg_size, "funnelResets = %d, saturated = %d, inFunnel = %d: outputs "
@@ -336,7 +377,7 @@ static const ModelInterface model = {
                    "(ASPI) hysteresis model with a prescribed performance adaptive controller "
                    "(Li, Su, Chen 2014)",
     .data_size = sizeof(ControllerData),
-    .state_version = 2,
+    .state_version = 3,
     MODEL_TABLE(variables),
     .default_step = ASPI_DEFAULT_STEP,
     .default_stop = 45.0,

@@ -50,14 +50,25 @@ class PpcState(ctypes.Structure):
                 ("saturations", c_int), ("stepChecked", c_int)]
 
 
+class PiGains(ctypes.Structure):
+    _fields_ = [(name, c_double) for name in ("h", "kp", "ki", "tauFf")]
+
+
+class PiState(ctypes.Structure):
+    _fields_ = [("integral", c_double), ("gains", PiGains)]
+
+
 class ControllerData(ctypes.Structure):
-    _fields_ = [("est", AspiParams), ("ppc", PpcParams), ("mode", c_int)] + \
+    _fields_ = [("est", AspiParams), ("ppc", PpcParams), ("mode", c_int), ("piSpeed", c_double)] + \
         [(n, c_double) for n in ("x", "xd", "dxd", "v", "ud", "e", "rho", "funnelLow", "funnelUp", "z1",
                                  "zetaHat", "aHat", "DHat", "inverseResidual", "zetaCap", "stepLimit",
                                  "stepLimitDelayed")] + \
         [("inFunnel", c_int), ("saturated", c_int), ("funnelResets", c_int), ("inverseEvaluations", c_int),
-         ("eff", PpcParams), ("mem", AspiMemory), ("st", PpcState), ("t0", c_double)]
+         ("eff", PpcParams), ("mem", AspiMemory), ("st", PpcState), ("pi", PiState), ("t0", c_double)]
 
+
+# the mode 2 outputs that are fields of the PI's state
+PI_OUTPUTS = {"piIntegral": "pi.integral", "piKp": "pi.gains.kp", "piKi": "pi.gains.ki"}
 
 MIRRORS = {"AspiActuator": (ActuatorData, "prm"), "AspiController": (ControllerData, "est")}
 
@@ -91,6 +102,8 @@ def field_path(model_id, name):
         return f"{params}.{name}"
     if model_id == "AspiController" and name in PPC_FIELDS:
         return f"ppc.{name}"
+    if model_id == "AspiController" and name in PI_OUTPUTS:
+        return PI_OUTPUTS[name]
     if model_id == "AspiController" and name.endswith("Eff") and name[:-3] in PPC_FIELDS:
         return f"eff.{name[:-3]}"  # the effective value of a scaled parameter
     return name

@@ -269,6 +269,29 @@ def test_mode0_estimates_cannot_move(fmus):
     h.free()
 
 
+MODE2_CASES = {  # C7, on a blob of mode 2: (blob edit, words of the refusal)
+    "integral beyond the limit": (_set("pi.integral", 2e12), "piIntegral = 2e+12"),
+    "gains not those of the step": (lambda d: setattr(d.pi.gains, "kp", d.pi.gains.kp * (1 + 1e-15)),
+                                    "not the gains of tauModel"),
+    "step of the gains < 0": (_set("pi.gains.h", -1e-3), "the step -0.001 the gains are for"),
+    "estimates moved": (_set("st.zetaHat", 0.2), "mode = 2 (no adaptation) but the estimates moved"),
+    "an integral in mode 1": (lambda d: (setattr(d, "mode", 1), setattr(d.pi, "integral", 0.5)),
+                              "mode = 1 but the PI's integral"),
+}
+
+
+@pytest.mark.parametrize("case", list(MODE2_CASES))
+def test_crafted_mode2_state_is_refused(fmus, case):
+    change, words = MODE2_CASES[case]
+    h = stepped(fmus["AspiController"], 200, mode=2, x=1.8)
+    blob = h.blob()
+    assert layout.data_of("AspiController", blob).pi.integral != 0.0  # the integral did work
+    assert h.load(reseal(blob)) == fmi2OK
+    assert h.load(edit("AspiController", blob, change)) == fmi2Error
+    assert "inconsistent model state in the blob" in h.last_error() and words in h.last_error(), h.messages
+    h.free()
+
+
 @pytest.mark.parametrize("model_id", list(layout.MIRRORS))
 def test_no_resealed_blob_hands_out_a_non_finite_value(fmus, model_id):
     """Random edits of the payload (bytes, doubles, bit flips), each resealed: an accepted one

@@ -1,11 +1,12 @@
 """``aspifmu simulate [--preset NAME] [--params PARAMS.json] [--plant-params ...]
-[--controller-params ...] [--fmus DIR] [--mode 0|1] [--stop-time S] [--step H] ...``: one
+[--controller-params ...] [--fmus DIR] [--mode 0|1|2] [--stop-time S] [--step H] ...``: one
 co-simulation of the two FMUs.
 
 AspiController and AspiActuator in the loop of the closed-loop experiment
 (plant.x -> controller.x, controller.v -> plant.v) with xd = A sin(2 pi f t), dxd = its
 derivative (or the preset's reference). Mode 1: prescribed performance adaptive control;
-mode 0: the inverse compensator alone (it ignores x). Writes every output of both
+mode 0: the inverse compensator alone (it ignores x); mode 2: the inverse + feedforward + PI
+baseline (docs/model.md §8.6). Writes every output of both
 instances as CSV (--out) and prints a summary.
 
 Start values, each layer overriding the one before: the run of the paper (tau = 0.1 s,
@@ -57,14 +58,15 @@ def add_parser(subparsers):
     s.add_argument("--fmus", default=None,
                    help="use AspiActuator.fmu and AspiController.fmu in this folder as they "
                    "are (e.g. from aspifmu build --params) and set only what is asked")
-    s.add_argument("--mode", type=int, choices=(0, 1), default=None,
-                   help="controller mode: 0 compensator only, 1 adaptive control (default)")
+    s.add_argument("--mode", type=int, choices=(0, 1, 2), default=None,
+                   help="controller mode: 0 compensator only, 1 adaptive control (default), "
+                   "2 inverse + feedforward + PI baseline")
     s.add_argument("--stop-time", type=float, default=None, help="s (default 45)")
     s.add_argument("--step", type=float, default=None, help="communication step in s (default 1e-3)")
     s.add_argument("--algorithm", choices=("gauss-seidel", "jacobi"), default=None)
     s.add_argument("--amplitude", type=float, default=None, help="reference amplitude in um (default 5)")
     s.add_argument("--frequency", type=float, default=None,
-                   help="reference frequency in Hz (default: 1/(2 pi) in mode 1, as xd = 5 sin t; 1 in mode 0)")
+                   help="reference frequency in Hz (default: 1/(2 pi) in modes 1 and 2, as xd = 5 sin t; 1 in mode 0)")
     s.add_argument("--tau", type=float, default=None, help="actuator time constant in s (default 0.1)")
     s.add_argument("--x0", type=float, default=None, help="initial displacement in um (default 1.8)")
     s.add_argument("--weight-scale", type=float, default=1.0,
@@ -173,7 +175,7 @@ def _setup(args):
     if reference is None or args.amplitude is not None or args.frequency is not None:
         freq = args.frequency
         if freq is None:
-            freq = 1.0 / (2 * math.pi) if mode == 1 else 1.0
+            freq = 1.0 / (2 * math.pi) if mode != 0 else 1.0
         amplitude = PAPER_RUN["amplitude"] if args.amplitude is None else args.amplitude
         reference = Sine(amplitude, 2 * math.pi * freq)
     return fmus, plant, ctrl, reference, run["stop_time"], run["step"], algorithm, mode
