@@ -101,10 +101,11 @@ def test_nine_quasi_static_records_without_time_column(forc_files, tmp_path, cap
     assert main(args) == 0
     text = capsys.readouterr().out
     params = ActuatorParameters.load(out)
-    assert params.tau is None and params.fit["n_records"] == 9
+    # the last record is held out for validation (tests/test_verdict.py)
+    assert params.tau is None and params.fit["n_records"] == 8
     assert params.fit["n_samples"] == sum(len(read_measurements(
-        f, v_col="Current", x_col="Displacement", require_time=False)) for f in forc_files)
-    assert "in 9 records" in text
+        f, v_col="Current", x_col="Displacement", require_time=False)) for f in forc_files[:-1])
+    assert "in 8 records" in text
     assert main(args[:10] + ["--v-col", "Current", "--x-col", "Displacement",
                              "--out", str(tmp_path / "x.json")]) == 2
     assert "no time column" in capsys.readouterr().err

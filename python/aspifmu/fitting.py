@@ -29,6 +29,7 @@ from .operators import _series, hysteresis
 from .params import AspiParameters, _as_scalar
 from .records import MultiFit, as_records
 from .tau_search import DynamicFit, level_steps, search_log_tau
+from .verdict import eq87_error
 
 __all__ = ["identify", "IdentificationReport", "DEFAULT_R1", "DEFAULT_P0_MIN"]
 
@@ -46,7 +47,9 @@ class IdentificationReport:
     model_error_percent
         ``max |e_m|`` of eq. 87, ``e_m = 100 (x - x_model) / max|x|``, where
         x_model is the identified model's prediction (through the
-        identified dynamics when dt was given)
+        identified dynamics when dt was given), over the samples after each
+        record's warm-up (aspifmu.verdict.eq87_error: its first sample, with
+        dynamics its first 3 tau)
     rms_error
         rms of x - x_model (units of x, um)
     rms_error_percent
@@ -301,12 +304,13 @@ def _identify(v, x, r, c, dt, x0, tau_bounds, R1, p0_min, structure):
     rms = float(np.sqrt(np.mean(err ** 2)))
     tau_at_bound = bool(tau is not None and (np.isclose(np.log(tau), np.log(bounds[0]), atol=1e-6)
                                              or np.isclose(np.log(tau), np.log(bounds[1]), atol=1e-6)))
+    starts = [int(k) for k in np.cumsum([0] + [a.size for a in vs[:-1]])]
     report = IdentificationReport(
-        model_error_percent=float(np.max(np.abs(e_m))), rms_error=rms,
+        model_error_percent=eq87_error(x, x_model, xmax, starts, dt, tau), rms_error=rms,
         rms_error_percent=100.0 * rms / xmax, residual_norm=float(np.linalg.norm(err)),
         tau=tau, x0=x0_hat[0], tau_at_bound=tau_at_bound, p0_at_bound=p0_at_bound,
         saturation_active=saturation_active,
         n_samples=int(x.size), x_model=x_model, e_m=e_m,
-        record_starts=[int(k) for k in np.cumsum([0] + [a.size for a in vs[:-1]])],
+        record_starts=starts,
         x0_records=x0_hat if many and dt is not None else None)
     return params, report

@@ -1,19 +1,24 @@
 """From measurements to a parameter file: ``fit_actuator(measurements)`` runs the
-identification (``aspifmu.identify``) on the structure the data call for and returns the
-``ActuatorParameters`` that ``aspifmu identify DATA.csv --out PARAMS.json`` writes.
+identification (``aspifmu.identify``) on the structure the data call for, validates it on
+data the fit did not see (aspifmu.verdict) and returns the ``ActuatorParameters`` that
+``aspifmu identify DATA.csv --out PARAMS.json`` writes.
 """
 from __future__ import annotations
 
+import math
 import os
 import warnings
 from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 
+from . import _core
 from .csvio import Measurements, read_measurements, uniform_sample_time
 from .fitting import IdentificationReport, identify
+from .operators import hysteresis
 from .paramfile import ActuatorParameters
 from .structure import DEFAULT_N_PLAY, given_structure, structure_for_range
+from .verdict import HOLDOUT_FRACTION, THRESHOLD_PERCENT, eq87_error, family_mismatch, judge
 
 __all__ = ["fit_actuator", "fit_csv", "read_records"]
 
@@ -48,14 +53,51 @@ def _sample_time(records: Sequence[Measurements], names: Sequence[str]) -> float
     return dts[0]
 
 
+def _split(records: List[Measurements], validate: List[Measurements], names: List[str]):
+    """(records to fit, records to validate on, what was held out, where the validation
+    part of a single record begins or None): aspifmu.verdict's split."""
+    if validate:
+        return records, validate, "the --validate files", None
+    if len(records) > 1:
+        return records[:-1], records[-1:], f"the last record ({names[-1]})", None
+    d = records[0]
+    k = len(d) - max(1, int(round(HOLDOUT_FRACTION * len(d))))
+    head = Measurements(time=None if d.time is None else d.time[:k], v=d.v[:k], x=d.x[:k],
+                        units=d.units)
+    return [head], records, (f"the last {HOLDOUT_FRACTION:.0%} of the record (samples {k} "
+                             f"to {len(d) - 1})"), k
+
+
+def _predict(aspi, tau, dt, v, x0) -> np.ndarray:
+    u = hysteresis(aspi, v)
+    return u if dt is None else _core.filter_first_order(dt, tau, x0, u)
+
+
+def _validation_error(aspi, rep, dt, held: List[Measurements], tail: Optional[int],
+                      scale: float) -> float:
+    """eq. 87 on the held-out data: a single record's tail after the model ran through
+    the whole record, or each held-out record from its own initial state (operators from
+    memory 0, the lag from the record's first measured displacement), warm-ups left out."""
+    if tail is not None:
+        d = held[0]
+        pred = _predict(aspi, rep.tau, dt, d.v, rep.x0 or 0.0)
+        return float(100.0 * np.max(np.abs(d.x[tail:] - pred[tail:])) / scale)
+    preds = [_predict(aspi, rep.tau, dt, d.v, float(d.x[0])) for d in held]
+    starts = np.cumsum([0] + [len(d) for d in held[:-1]]).tolist()
+    return eq87_error(np.concatenate([d.x for d in held]), np.concatenate(preds), scale,
+                      starts, dt, rep.tau)
+
+
 def fit_actuator(data, r: Optional[Sequence[float]] = None,
                  c: Optional[Sequence[float]] = None, n_play: int = DEFAULT_N_PLAY,
                  quasi_static: bool = False, source: str = "",
-                 extra_warnings: Sequence[str] = ()) -> Tuple[ActuatorParameters,
-                                                               IdentificationReport]:
+                 extra_warnings: Sequence[str] = (), validate=None,
+                 threshold: float = THRESHOLD_PERCENT) -> Tuple[ActuatorParameters,
+                                                                IdentificationReport]:
     """Identify the actuator behind ``data``: aspifmu.csvio.Measurements, or a list of
     them, several records fitted with one set of weights and one tau, each from its own
-    initial state (aspifmu.records).
+    initial state (aspifmu.records); validate the fit on data it did not see and record
+    the verdict (aspifmu.verdict).
 
     Parameters
     ----------
@@ -67,15 +109,26 @@ def fit_actuator(data, r: Optional[Sequence[float]] = None,
         column, which must be uniform (and the same in every record), and tau is
         identified with the weights.
     source : str
-        Recorded in the file (e.g. the CSV's name).
+        Recorded in the file (e.g. the CSV's name; several records: their names joined
+        by ", ").
     extra_warnings : sequence of str
         Recorded in ``fit["warnings"]`` too (e.g. those raised while reading the CSV).
+    validate : Measurements or list of them, optional
+        Data held out for validation; by default the last record, or the last fifth of
+        a single record (aspifmu.verdict), which the fit then does not see.
+    threshold : float
+        The validation error (eq. 87, %) up to which the model explains the data.
 
     Returns
     -------
-    (ActuatorParameters, IdentificationReport)
+    (ActuatorParameters, IdentificationReport of the fit)
     """
     records = _records(data)
+    held_given = [] if validate is None else _records(validate)
+    threshold = float(threshold)
+    if not (math.isfinite(threshold) and threshold > 0.0):
+        raise ValueError(f"threshold = {threshold:g}: the verdict's threshold must be a "
+                         "percentage > 0")
     names = source.split(", ") if len(source.split(", ")) == len(records) else \
         [f"record {i + 1}" for i in range(len(records))]
     lo = min(float(np.min(d.v)) for d in records)
@@ -86,17 +139,30 @@ def fit_actuator(data, r: Optional[Sequence[float]] = None,
     else:
         structure = given_structure(rule.r if r is None else r, rule.c if c is None else c,
                                     lo, hi)
-    dt = None if quasi_static else _sample_time(records, names)
-    many = len(records) > 1
-    v = [d.v for d in records] if many else records[0].v
-    x = [d.x for d in records] if many else records[0].x
+    dt = None if quasi_static else _sample_time(records + held_given,
+                                                names + ["--validate"] * len(held_given))
+    fitted, held, held_out, tail = _split(records, held_given, names)
+    many = len(fitted) > 1
+    v = [d.v for d in fitted] if many else fitted[0].v
+    x = [d.x for d in fitted] if many else fitted[0].x
     aspi, rep = identify(v, x, np.array(structure.r), np.array(structure.c), dt=dt)
+    scale = max(float(np.max(np.abs(d.x))) for d in records + held_given)
+    validation_error = _validation_error(aspi, rep, dt, held, tail, scale)
+    verdict, reasons = judge(validation_error, rep.model_error_percent, threshold,
+                             getattr(rep, "tau_identifiable", None), scale,
+                             family_mismatch(np.concatenate([d.v for d in records]),
+                                             np.concatenate([d.x for d in records])),
+                             quasi_static=dt is None)
     notes: List[str] = list(extra_warnings)
     notes += [text for flag, text in _FLAG_WARNINGS.items() if getattr(rep, flag)]
     fit = {"model_error_percent": rep.model_error_percent, "rms_error": rep.rms_error,
            "rms_error_percent": rep.rms_error_percent, "residual_norm": rep.residual_norm,
-           "n_samples": rep.n_samples, "n_records": len(records), "x0": rep.x0,
-           "warnings": notes}
+           "n_samples": rep.n_samples, "n_records": len(fitted), "x0": rep.x0,
+           "validation_error_percent": validation_error, "validation": held_out,
+           "n_validation_samples": (len(held[0]) - tail if tail is not None
+                                    else sum(len(d) for d in held)),
+           "verdict_threshold_percent": threshold, "verdict": verdict,
+           "verdict_reasons": reasons, "warnings": notes}
     if rep.x0_records is not None:
         fit["x0_records"] = rep.x0_records
     params = ActuatorParameters(aspi=aspi, tau=rep.tau, sample_time=dt,
@@ -122,14 +188,20 @@ def read_records(paths: Sequence["str | os.PathLike"], *, quasi_static: bool = F
 
 
 def fit_csv(path, *, time_col: Optional[str] = None, v_col: Optional[str] = None,
-            x_col: Optional[str] = None, **kwargs) -> Tuple[ActuatorParameters,
-                                                           IdentificationReport]:
+            x_col: Optional[str] = None, validate: Sequence = (),
+            **kwargs) -> Tuple[ActuatorParameters, IdentificationReport]:
     """read the CSV at ``path`` (or each of a list of paths, one record each) with
-    read_measurements(time_col=..., v_col=..., x_col=...), then fit_actuator; a
-    quasi-static fit needs no time column. Warnings raised while reading are re-issued
+    read_measurements(time_col=..., v_col=..., x_col=...), and the ``validate`` CSVs
+    (held out for validation), then fit_actuator; a quasi-static fit needs no time
+    column. Warnings raised while reading are re-issued
     and recorded in the file's fit summary."""
     paths = [path] if isinstance(path, (str, os.PathLike)) else list(path)
-    records, notes = read_records(paths, quasi_static=kwargs.get("quasi_static", False),
-                                  time_col=time_col, v_col=v_col, x_col=x_col)
+    columns = {"quasi_static": kwargs.get("quasi_static", False), "time_col": time_col,
+               "v_col": v_col, "x_col": x_col}
+    records, notes = read_records(paths, **columns)
+    held = None
+    if validate:
+        held, more = read_records(validate, **columns)
+        notes += more
     source = ", ".join(os.path.basename(os.fspath(p)) for p in paths)
-    return fit_actuator(records, source=source, extra_warnings=notes, **kwargs)
+    return fit_actuator(records, source=source, extra_warnings=notes, validate=held, **kwargs)

@@ -22,6 +22,7 @@ from typing import Any, Dict, Optional, Tuple
 import numpy as np
 
 from .params import AspiParameters, start_values
+from .verdict import DOES_NOT_EXPLAIN, EXPLAINS
 
 __all__ = ["ActuatorParameters", "FORMAT", "VERSION", "STEP_PER_TAU", "LIMIT_MARGIN",
            "monotone_limit", "nice_step"]
@@ -35,7 +36,10 @@ STEP_PER_TAU = 20.0
 LIMIT_MARGIN = 0.95
 _FIT_FIELDS = {"model_error_percent": float, "rms_error": float, "rms_error_percent": float,
                "residual_norm": float, "n_samples": int, "n_records": int,
-               "x0": (float, type(None)), "x0_records": list, "warnings": list}
+               "x0": (float, type(None)), "x0_records": list, "warnings": list,
+               "validation_error_percent": float, "validation": str,
+               "n_validation_samples": int, "verdict_threshold_percent": float,
+               "verdict": str, "verdict_reasons": list}
 _STRUCTURE_FIELDS = {"kind": str, "n_play": int, "n_shift": int, "rule": str,
                      "description": str}
 _FIELDS = ("format", "version", "aspi", "tau", "sample_time", "structure", "current_range",
@@ -137,6 +141,9 @@ class ActuatorParameters:
         object.__setattr__(self, "structure", _typed_dict(self.structure, _STRUCTURE_FIELDS,
                                                           "structure"))
         object.__setattr__(self, "fit", _typed_dict(self.fit, _FIT_FIELDS, "fit"))
+        if self.fit.get("verdict", EXPLAINS) not in (EXPLAINS, DOES_NOT_EXPLAIN):
+            raise ValueError(f"fit.verdict = {self.fit['verdict']!r}: expected "
+                             f"{EXPLAINS!r} or {DOES_NOT_EXPLAIN!r}")
         for key, n in (("n_play", self.aspi.n_play), ("n_shift", self.aspi.n_shift)):
             if key in self.structure and self.structure[key] != n:
                 raise ValueError(f"structure.{key} = {self.structure[key]}: the model has {n}")

@@ -5,7 +5,9 @@ identify`` writes it): AspiActuator is its digital twin (ASPI model and tau),
 AspiController has that model, tauModel = tau and current limits inside the data's current
 range and the model's monotone range; both have the DefaultExperiment step derived from
 tau, the parameter set in their documentation and GUIDs of their own
-(aspifmu.fmubuild.actuator). Without it, the project's default FMUs (the paper's actuator).
+(aspifmu.fmubuild.actuator). A parameter file whose fit.verdict is "does not explain
+the data" is refused (one line quoting the verdict) unless --force. Without --params,
+the project's default FMUs (the paper's actuator).
 """
 
 from __future__ import annotations
@@ -23,6 +25,9 @@ def add_parser(subparsers):
     b.add_argument("--params", default=None,
                    help="parameter file from 'aspifmu identify' (default: the paper's actuator)")
     b.add_argument("--out", default="build/fmus", help="output folder (default build/fmus)")
+    b.add_argument("--force", action="store_true",
+                   help="build from a parameter file whose fit.verdict is 'does not explain "
+                   "the data'")
     b.set_defaults(func=run)
     return b
 
@@ -34,11 +39,19 @@ def run(args):
     from ..fmubuild import build_fmus
     from ..fmubuild.actuator import build_actuator_fmus
     from ..paramfile import ActuatorParameters
+    from ..verdict import DOES_NOT_EXPLAIN
 
     if args.params is None:
         fmus = build_fmus(args.out, force=True, update_sources=False)
     else:
-        fmus = build_actuator_fmus(ActuatorParameters.load(args.params), args.out)
+        params = ActuatorParameters.load(args.params)
+        verdict = params.fit.get("verdict")
+        if verdict == DOES_NOT_EXPLAIN and not args.force:
+            why = "; ".join(params.fit.get("verdict_reasons", [])[:1])
+            raise ValueError(f"{args.params}: fit.verdict = {verdict!r}"
+                             + (f" ({why})" if why else "")
+                             + "; the FMUs would not be this actuator: build anyway with --force")
+        fmus = build_actuator_fmus(params, args.out)
     for _model_id, path in fmus.items():
         md = read_model_description(str(path))
         starts = {v.name: v.start for v in md.modelVariables}

@@ -47,6 +47,12 @@ def add_parser(subparsers):
                        help=f"the header's name of the {role} column when it is not "
                        f"'{role}' (with or without its bracketed unit, any case; the unit "
                        f"still applies), e.g. {example}")
+    i.add_argument("--validate", nargs="+", default=None, metavar="FILE",
+                   help="records held out for validation (default: the last record, or the "
+                   "last 20 %% of a single record, which the fit then does not see)")
+    i.add_argument("--threshold", type=float, default=None, metavar="PERCENT",
+                   help="validation error (eq. 87, %%) up to which the model explains the "
+                   "data (default 5; recorded in the file)")
     i.add_argument("--r", type=float, nargs="+", default=None,
                    help="play thresholds r_1..r_n in A (default: chosen from the current range)")
     i.add_argument("--c", type=float, nargs="+", default=None,
@@ -61,16 +67,20 @@ def run(args):
     """Fit, write the parameter file (and the report), print the summary; 0."""
     from ..from_data import fit_csv
     from ..structure import DEFAULT_N_PLAY
+    from ..verdict import THRESHOLD_PERCENT
 
     params, rep = fit_csv(args.data, r=args.r, c=args.c, quasi_static=args.quasi_static,
                           time_col=args.time_col, v_col=args.v_col, x_col=args.x_col,
+                          validate=args.validate or (),
+                          threshold=THRESHOLD_PERCENT if args.threshold is None else args.threshold,
                           n_play=DEFAULT_N_PLAY if args.n_play is None else args.n_play)
     out = Path(args.out)
     params.save(out)
     if args.report:
         Path(args.report).write_text(json.dumps(rep.to_dict(), indent=2) + "\n")
     lo, hi = params.current_range
-    records = f" in {len(args.data)} records" if len(args.data) > 1 else ""
+    n_records = params.fit["n_records"]
+    records = f" in {n_records} records" if n_records > 1 else ""
     print(f"identified {rep.n_samples} samples{records}: model error (eq. 87) "
           f"{rep.model_error_percent:.3f} %, rms {rep.rms_error:.4g} um"
           + (f", tau = {rep.tau:.6g} s" if rep.tau is not None else " (quasi-static)"))
@@ -85,4 +95,19 @@ def run(args):
     for note in params.fit["warnings"]:
         print(f"  warning: {note}")
     print(f"parameter file written to {out}")
+    _print_verdict(params.fit)
     return 0
+
+
+def _print_verdict(fit):
+    """The verdict, last and set apart: what the user must read before building."""
+    from ..verdict import EXPLAINS
+
+    sign = ">" if fit["validation_error_percent"] > fit["verdict_threshold_percent"] else "<="
+    print(f"VERDICT: the model {fit['verdict']} -- validation error (eq. 87) "
+          f"{fit['validation_error_percent']:.3f} % {sign} {fit['verdict_threshold_percent']:g} %"
+          f" on {fit['validation']}; fit error {fit['model_error_percent']:.3f} %")
+    for reason in fit["verdict_reasons"]:
+        print(f"  - {reason}")
+    if fit["verdict"] != EXPLAINS:
+        print("  'aspifmu build --params' refuses this file unless given --force")
