@@ -19,6 +19,19 @@ sys.path[:0] = [str(HERE), str(HERE / "fmu")]
 from host import Host  # noqa: E402
 
 
+def pytest_collection_modifyitems(items):
+    """Markers that follow from the fixtures a test uses: ``fmu`` for every test of the
+    built FMUs; ``platforms`` and ``slow`` for those of every platform (the zig cross
+    builds take minutes on a fresh machine)."""
+    for item in items:
+        used = set(getattr(item, "fixturenames", ()))
+        if "all_fmus" in used:
+            item.add_marker(pytest.mark.platforms)
+            item.add_marker(pytest.mark.slow)
+        if used & {"fmus", "all_fmus"}:
+            item.add_marker(pytest.mark.fmu)
+
+
 @pytest.fixture(scope="session")
 def fmus(tmp_path_factory):
     from aspifmu.fmubuild import build_fmus

@@ -20,6 +20,8 @@ from fmpy import read_model_description
 from host import Host
 from rebuild import rebuild_from_sources
 
+pytestmark = [pytest.mark.slow, pytest.mark.fmu]
+
 DATA = Path(__file__).resolve().parent.parent / "examples" / "data"
 TRUTH = json.loads((DATA / "nontwin_truth.json").read_text())
 

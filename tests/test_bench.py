@@ -5,6 +5,7 @@ import re
 import subprocess
 import sys
 
+import pytest
 from aspifmu import bench
 
 
@@ -35,6 +36,7 @@ def test_bench_runs_every_part_and_its_contestants_agree(fmus):
     assert f["identify_with_dt_500_s"] > 0 and "with dt (tau search)" in text
 
 
+@pytest.mark.slow
 def test_bench_module_runs_from_the_command_line():
     proc = subprocess.run([sys.executable, "-m", "aspifmu.bench", "--quick", "--repeat", "1"],
                           capture_output=True, text=True, timeout=600)

@@ -9,6 +9,7 @@ import sys
 import zipfile
 from pathlib import Path
 
+import pytest
 from aspifmu.fmubuild import build_fmus
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -20,6 +21,7 @@ def _digests(folder):
             for p in sorted(folder.rglob("*")) if p.is_file()}
 
 
+@pytest.mark.slow
 def test_build_leaves_the_sources_alone_and_update_sources_rewrites(tmp_path, monkeypatch):
     src = tmp_path / "fmu_src"
     shutil.copytree(ROOT / "fmu_src", src, ignore=shutil.ignore_patterns("__pycache__"))

@@ -20,6 +20,7 @@ def fmu_dir(fmus):
     return str(d.pop())
 
 
+@pytest.mark.slow
 def test_reproduce_writes_the_report(fmu_dir, tmp_path):
     out = tmp_path / "results"
     proc = subprocess.run([sys.executable, "-m", "aspifmu", "reproduce", "--out", str(out),
@@ -218,6 +219,7 @@ def test_simulate_refuses_a_negative_spin_in_one_line(fmu_dir, tmp_path, capsys)
     assert "spin = -1.0" in err and len(err.splitlines()) == 1
 
 
+@pytest.mark.slow
 def test_version_flag_prints_the_package_version(capsys):
     import aspifmu
     with pytest.raises(SystemExit) as exc:

@@ -39,6 +39,7 @@ def test_identify_prints_and_writes_the_parameter_file(params_file, capsys):
     assert f"step <= {params.default_step():g} s" in text
 
 
+@pytest.mark.slow
 def test_build_prints_guids_and_defaults(params_file, built_dir, capsys):
     params = ActuatorParameters.load(params_file)
     assert main(["build", "--params", str(params_file), "--out", str(built_dir)]) == 0

@@ -9,7 +9,6 @@ import zipfile
 from pathlib import Path
 
 import pytest
-
 from aspifmu.cosim import System, simulate
 from aspifmu.fmubuild import cflags, model_ids
 

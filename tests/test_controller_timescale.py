@@ -127,6 +127,7 @@ CASES = [(0.1, 1e-3, False), (0.01, 1e-3, False), (1e-3, 1e-4, False), (1e-3, 5e
 
 @pytest.mark.parametrize("tau,h,jacobi", CASES,
                          ids=[f"tau={t:g} h={h:g} {'jacobi' if j else 'gauss-seidel'}" for t, h, j in CASES])
+@pytest.mark.slow
 def test_closed_loop_holds_the_funnel_across_time_scales(fmus, tau, h, jacobi):
     """xd = 5 sin t, the controller's model = the actuator, tauModel = tau, ideal sensor,
     x(0) = 1.8 um, 20 s: inside the funnel throughout without a re-initialisation, max |e|

@@ -169,6 +169,7 @@ def test_spin_must_be_a_finite_time(fmus, spin):
             simulate(s, 0.01, 1e-3, realtime=True, spin=spin)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("engine", ["python", "compiled"])
 def test_memory_estimate_covers_the_measured_peak(fmus, engine):
     """The guard's per-step estimate against the peak that tracemalloc sees (numpy

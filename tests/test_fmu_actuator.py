@@ -69,6 +69,7 @@ def reference(v, steps, x0, tau=TAU, params=None):
 
 # ---------------------------------------------------------------- defaults -----
 
+@pytest.mark.slow
 def test_defaults_are_the_paper_model(act):
     info = fmubuild.model_table(ACT)
     start = {v.name: v.start for v in info.variables}

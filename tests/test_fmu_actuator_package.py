@@ -71,6 +71,7 @@ PINNED_VRS = {("Real", "v"): 0, ("Real", "x"): 10, ("Real", "u"): 11, ("Real", "
               ("Integer", "nPlay"): 1, ("Integer", "nShift"): 2, ("Integer", "seed"): 3}
 
 
+@pytest.mark.slow
 def test_value_references_do_not_drift(act):
     info = fmubuild.model_table(ACT)
     xml = {(v.type, v.name): v for v in read_model_description(str(act)).modelVariables}
@@ -91,6 +92,7 @@ def test_value_references_do_not_drift(act):
         ("A", "um", "um", "um/A", "A", "um/A2", "s")
 
 
+@pytest.mark.slow
 def test_fmpy_compile_from_sources_is_bit_identical(act, tmp_path):
     rebuilt = rebuild_from_sources(act, tmp_path)
     # both run in a child (a broken rebuild must not crash pytest), compared bitwise

@@ -112,6 +112,7 @@ def paper_closed_loop(fmus, h, act=None, ctrl=None, T=45.0):
     return r
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", list(CLOSED_LOOP_CASES))
 def test_mode1_closed_loop_stays_in_the_funnel(fmus, case):
     """The paper's experiment (x(0) = 1.8 um, xd = 5 sin t, 45 s): the error stays strictly
@@ -144,6 +145,7 @@ def test_mode1_closed_loop_stays_in_the_funnel(fmus, case):
     assert np.all(np.isfinite(r["aHat"]))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("tau", [0.3, 0.03, 0.01])
 def test_mode1_projection_keeps_the_paper_gains_in_the_funnel_for_other_tau(fmus, tau):
     """docs/model.md §7: without bounds the paper's gains leave the funnel for tau of

@@ -54,6 +54,7 @@ def test_committed_model_description_is_the_generated_one(fmus):
     assert {"sources/ppc.c", "sources/ppc.h", "sources/model.c", "sources/inverse.c"} <= names
 
 
+@pytest.mark.slow
 def test_fmpy_compile_from_sources_is_bit_identical(fmus, tmp_path):
     """sources/ holds everything to rebuild the controller (`fmpy compile`, a CMake build);
     the rebuilt binary computes bit-identical outputs. Not a skip without cmake (the test

@@ -11,6 +11,7 @@ ACT = "AspiActuator"
 REPO = Path(__file__).resolve().parents[1]
 
 
+@pytest.mark.slow
 def test_build_skips_unchanged_and_rebuilds_on_force(tmp_path):
     out = tmp_path / "fmus"
     first = fmubuild.build_fmus(out, ids=[ACT], update_sources=False)[ACT]
@@ -25,7 +26,8 @@ def test_build_skips_unchanged_and_rebuilds_on_force(tmp_path):
 
 def test_build_reports_compiler_errors_and_unknown_models(tmp_path, monkeypatch):
     src = tmp_path / "fmu_src"
-    shutil.copytree(REPO / "fmu_src" / "sources", src / "sources")
+    for part in ("sources", "include"):
+        shutil.copytree(REPO / "fmu_src" / part, src / part)
     (src / "Broken").mkdir()
     (src / "Broken" / "model.c").write_text("int broken(void) { return undefined_name; }\n")
     monkeypatch.setenv("ASPIFMU_FMU_SRC", str(src))

@@ -5,6 +5,8 @@ import io
 import re
 from pathlib import Path
 
+import pytest
+
 GUIDE = Path(__file__).resolve().parent.parent / "docs" / "guides" / "fmpy.md"
 
 
@@ -19,6 +21,7 @@ def blocks(text):
     return out
 
 
+@pytest.mark.slow
 def test_fmpy_guide_runs_and_prints_what_it_says(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     namespace = {"__name__": "__guide__"}

@@ -37,6 +37,7 @@ def test_license_file_and_metadata_agree():
     assert metadata.copyright_notice() == "Copyright (c) 2026 the aspifmu developers"
 
 
+@pytest.mark.slow
 def test_version_is_written_once_and_shown_everywhere(fmus, capsys):
     assert PYPROJECT["project"]["dynamic"].count("version") == 1
     assert "version" not in PYPROJECT["project"]
@@ -108,6 +109,7 @@ def _build_wheel(tmp_path):
     return wheel
 
 
+@pytest.mark.slow
 def test_wheel_carries_license_version_and_what_the_fmu_build_needs(tmp_path):
     wheel = _build_wheel(tmp_path)
     assert wheel.name.startswith(f"aspifmu-{aspifmu.__version__}-")

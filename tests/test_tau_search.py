@@ -145,6 +145,7 @@ def qr_reference(v, x, prm, x0):
     return math.exp(s), float(np.max(np.abs(100.0 * (x - x_model) / np.max(np.abs(x)))))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("x0", [None, X0])
 def test_search_equals_a_qr_brute_force_reference(x0):
     prm, v, x = data()

@@ -20,6 +20,8 @@ from aspifmu.bench.cloop import LOOP_SOURCE
 from aspifmu.fmubuild.compiler import native_compiler, zig_compiler
 from fmpy import read_model_description
 
+pytestmark = [pytest.mark.wine]
+
 HOST = Path(__file__).resolve().parent / "c" / "closed_loop_host.c"
 STOP, STEP = 3.0, 1e-3   # 3,000 closed-loop steps: a few seconds of simulated time
 BINARIES = {"linux64": ".so", "win64": ".dll"}

@@ -24,6 +24,8 @@ import dask  # noqa: E402
 from aspifmu.sweep import Spec, plan, read_rows, run_sweep  # noqa: E402
 from distributed import Client, LocalCluster, WorkerPlugin  # noqa: E402
 
+pytestmark = [pytest.mark.slow, pytest.mark.dask]
+
 # the folder this aspifmu is imported from (the source tree or site-packages): the
 # processes the tests start import the same package
 PYTHON_DIR = str(Path(aspifmu.__file__).resolve().parents[1])
