@@ -14,12 +14,22 @@ hardware figure), its figures and tables; ``aspifmu.report`` lays them out.
 identified parameters become the controller's model in the "identified" variants.
 """
 
-from . import closed_loop, comparison, compensation, identification, loops, pi_versus_aspi, time_scales, timescale_sweep
+from . import (
+    baseline,
+    closed_loop,
+    comparison,
+    compensation,
+    identification,
+    loops,
+    pi_versus_aspi,
+    time_scales,
+    timescale_sweep,
+)
 from .result import Claim, ExperimentResult, Figure, Kind, Run, Table
 
 __all__ = ["run_all", "EXPERIMENTS", "ASSUMPTIONS", "Claim", "ExperimentResult", "Figure",
            "Kind", "Run", "Table", "identification", "pi_versus_aspi", "loops", "compensation",
-           "closed_loop", "comparison", "timescale_sweep", "time_scales"]
+           "closed_loop", "comparison", "baseline", "timescale_sweep", "time_scales"]
 
 # what this reproduction assumes where the paper is silent (stated at the top of the report)
 ASSUMPTIONS = (
@@ -39,7 +49,7 @@ ASSUMPTIONS = (
 
 # the experiments after the identification, in report order (each takes identification=)
 EXPERIMENTS = (pi_versus_aspi, loops, compensation, closed_loop, time_scales, comparison,
-               timescale_sweep)
+               baseline, timescale_sweep)
 
 
 def run_all(fmus, progress=None):
