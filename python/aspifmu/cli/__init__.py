@@ -29,6 +29,7 @@ SUBCOMMANDS = [
     "sweep",
     "ssp",
     "build",
+    "excite",
 ]
 
 
