@@ -159,7 +159,8 @@ def test_search_equals_a_qr_brute_force_reference(x0):
 @pytest.mark.parametrize("n", [N, 400_000])   # two levels, and three
 def test_each_level_costs_a_few_slope_evaluations(monkeypatch, n):
     """From the coarse minimum on, each level takes about three evaluations of the slope
-    (Newton, then secant steps), and the fit reuses the last one's weights."""
+    (Newton, then secant steps), and the fit reuses the last one's weights; the interval
+    of tau (aspifmu.tau_profile) a few more residuals on the full data."""
     from aspifmu import tau_search
     calls = {}
     real_gram = DynamicFit.gram
@@ -176,6 +177,9 @@ def test_each_level_costs_a_few_slope_evaluations(monkeypatch, n):
     _model, r = identify(v, x, prm.r, prm.c, dt=DT)
     assert r.tau == pytest.approx(TAU, rel=1e-3)
     steps = tau_search.level_steps(n)
+    profile = len(r.tau_profile) - 1       # the minimum's own comes from the residual
+    assert r.tau_prewhitening == 0.0 and 2 <= profile <= 6
+    calls[n] -= profile
     assert len(calls) == len(steps)
     coarse = min(calls)
     assert calls[coarse] <= 16 + 6            # the grid, then a few slopes in the best cell

@@ -11,7 +11,8 @@ x0 e^{-t/tau}, where G_tau is the C core's exact discretisation with the actuato
 convention (y[0] = x0, y[i] = step(y[i-1], u[i-1])). For fixed tau this is still NNLS in
 Lambda (the unknown x0 enters as two columns +-e^{-t/tau}, or is subtracted when given);
 tau is found by a one-dimensional search on log tau costing a few Gram matrices
-(aspifmu.tau_search). BLAS runs on one thread: its threading makes the tall QR and Gram
+(aspifmu.tau_search), weighted against model error and given its interval by
+aspifmu.tau_profile. BLAS runs on one thread: its threading makes the tall QR and Gram
 products slower, not faster.
 """
 from __future__ import annotations
@@ -28,6 +29,7 @@ from . import _core
 from .operators import _series, hysteresis
 from .params import AspiParameters, _as_scalar
 from .records import MultiFit, as_records
+from .tau_profile import estimate_tau
 from .tau_search import DynamicFit, level_steps, search_log_tau
 from .verdict import eq87_error
 
@@ -62,6 +64,18 @@ class IdentificationReport:
         initial displacement (given or identified), None if quasi-static
     tau_at_bound
         True when tau ended at an end of tau_bounds (widen the bounds)
+    tau_interval
+        (tau_lo, tau_hi) in s: where the residual's profile allows tau
+        (aspifmu.tau_profile); None if quasi-static
+    tau_identifiable
+        False when tau_hi / tau_lo exceeds tau_profile.IDENTIFIABLE_RATIO or the
+        interval reaches a bound of tau_bounds; None if quasi-static
+    tau_prewhitening
+        the coefficient rho tau was searched with (0: the ordinary fit)
+    tau_n_eff
+        the effective sample count of the interval
+    tau_profile
+        [(tau, squared residual)] evaluated for the interval, by tau
     p0_at_bound
         True when p0 ended at its lower bound p0_min (the data do not
         support a linear term: look at the fit, try dt or other r)
@@ -86,6 +100,11 @@ class IdentificationReport:
     tau: Optional[float]
     x0: Optional[float]
     tau_at_bound: bool
+    tau_interval: Optional[Tuple[float, float]]
+    tau_identifiable: Optional[bool]
+    tau_prewhitening: Optional[float]
+    tau_n_eff: Optional[float]
+    tau_profile: Optional[list]
     p0_at_bound: bool
     saturation_active: bool
     n_samples: int
@@ -257,6 +276,7 @@ def _identify(v, x, r, c, dt, x0, tau_bounds, R1, p0_min, structure):
 
     tau = None
     x0_hat = [None] * len(vs)
+    estimate = None
     if dt is None:
         M = np.empty((n_total, n_weights + 1), order="F")
         row = 0
@@ -273,7 +293,10 @@ def _identify(v, x, r, c, dt, x0, tau_bounds, R1, p0_min, structure):
             return MultiFit(parts) if many else parts[0]
         levels = [level(d) for d in level_steps(n_total)]
         fit = levels[-1]
-        log_tau = search_log_tau(levels, np.log(bounds[0]), np.log(bounds[1]))
+        log_lo, log_hi = np.log(bounds[0]), np.log(bounds[1])
+        estimate = estimate_tau(levels, search_log_tau(levels, log_lo, log_hi), log_lo, log_hi,
+                                solve=lambda f, s: _nnls_work(f.fill(s), f.free)[0])
+        log_tau = estimate.log_tau
         y = fit.weights(log_tau)
         if y is None:  # the Gram matrix is not numerically positive definite
             y, _ = _nnls_work(fit.fill(log_tau), fit.free)
@@ -308,7 +331,15 @@ def _identify(v, x, r, c, dt, x0, tau_bounds, R1, p0_min, structure):
     report = IdentificationReport(
         model_error_percent=eq87_error(x, x_model, xmax, starts, dt, tau), rms_error=rms,
         rms_error_percent=100.0 * rms / xmax, residual_norm=float(np.linalg.norm(err)),
-        tau=tau, x0=x0_hat[0], tau_at_bound=tau_at_bound, p0_at_bound=p0_at_bound,
+        tau=tau, x0=x0_hat[0], tau_at_bound=tau_at_bound,
+        tau_interval=None if estimate is None else
+        tuple(float(np.exp(e)) for e in estimate.interval),
+        tau_identifiable=None if estimate is None else estimate.identifiable,
+        tau_prewhitening=None if estimate is None else estimate.rho,
+        tau_n_eff=None if estimate is None else estimate.n_eff,
+        tau_profile=None if estimate is None else
+        [(float(np.exp(a)), b) for a, b in estimate.profile],
+        p0_at_bound=p0_at_bound,
         saturation_active=saturation_active,
         n_samples=int(x.size), x_model=x_model, e_m=e_m,
         record_starts=starts,

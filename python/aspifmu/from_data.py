@@ -20,14 +20,27 @@ from .paramfile import ActuatorParameters
 from .structure import DEFAULT_N_PLAY, given_structure, structure_for_range
 from .verdict import HOLDOUT_FRACTION, THRESHOLD_PERCENT, eq87_error, family_mismatch, judge
 
-__all__ = ["fit_actuator", "fit_csv", "read_records"]
+__all__ = ["fit_actuator", "fit_csv", "read_records", "tau_note"]
 
 _FLAG_WARNINGS = {
-    "tau_at_bound": "tau ended at a bound of its search range (widen tau_bounds)",
+    "tau_at_bound": "tau ended at a bound of its search range (widen it: --tau-min/--tau-max, "
+                    "tau_bounds)",
     "p0_at_bound": "p0 ended at its lower bound: the data do not support a linear term "
                    "(check the units, try other thresholds)",
     "saturation_active": "the saturation bound R1 was reached: the fit is not exact there",
 }
+
+
+def tau_note(rep: IdentificationReport) -> str:
+    """What a tau that is not identifiable means (report.tau_identifiable False)."""
+    from .tau_profile import IDENTIFIABLE_RATIO
+
+    lo, hi = rep.tau_interval
+    why = (f"spans a factor {hi / lo:.3g} > {IDENTIFIABLE_RATIO:g}" if hi / lo > IDENTIFIABLE_RATIO
+           else "reaches a bound of the search (--tau-min/--tau-max)")
+    return (f"tau is not identifiable from these data: its interval [{lo:.4g}, {hi:.4g}] s "
+            f"{why}; the lag and the hysteresis are not told apart (record a signal of "
+            "'aspifmu excite', docs/excitation.md)")
 
 
 def _records(data) -> List[Measurements]:
@@ -92,8 +105,9 @@ def fit_actuator(data, r: Optional[Sequence[float]] = None,
                  c: Optional[Sequence[float]] = None, n_play: int = DEFAULT_N_PLAY,
                  quasi_static: bool = False, source: str = "",
                  extra_warnings: Sequence[str] = (), validate=None,
-                 threshold: float = THRESHOLD_PERCENT) -> Tuple[ActuatorParameters,
-                                                                IdentificationReport]:
+                 threshold: float = THRESHOLD_PERCENT,
+                 tau_bounds: Optional[Tuple[float, float]] = None
+                 ) -> Tuple[ActuatorParameters, IdentificationReport]:
     """Identify the actuator behind ``data``: aspifmu.csvio.Measurements, or a list of
     them, several records fitted with one set of weights and one tau, each from its own
     initial state (aspifmu.records); validate the fit on data it did not see and record
@@ -118,6 +132,8 @@ def fit_actuator(data, r: Optional[Sequence[float]] = None,
         a single record (aspifmu.verdict), which the fit then does not see.
     threshold : float
         The validation error (eq. 87, %) up to which the model explains the data.
+    tau_bounds : (float, float), optional
+        The search range of tau in s (default: identify's, 1e-4 .. 10 s).
 
     Returns
     -------
@@ -145,7 +161,8 @@ def fit_actuator(data, r: Optional[Sequence[float]] = None,
     many = len(fitted) > 1
     v = [d.v for d in fitted] if many else fitted[0].v
     x = [d.x for d in fitted] if many else fitted[0].x
-    aspi, rep = identify(v, x, np.array(structure.r), np.array(structure.c), dt=dt)
+    aspi, rep = identify(v, x, np.array(structure.r), np.array(structure.c), dt=dt,
+                         **({} if tau_bounds is None else {"tau_bounds": tau_bounds}))
     scale = max(float(np.max(np.abs(d.x))) for d in records + held_given)
     validation_error = _validation_error(aspi, rep, dt, held, tail, scale)
     verdict, reasons = judge(validation_error, rep.model_error_percent, threshold,
@@ -155,6 +172,8 @@ def fit_actuator(data, r: Optional[Sequence[float]] = None,
                              quasi_static=dt is None)
     notes: List[str] = list(extra_warnings)
     notes += [text for flag, text in _FLAG_WARNINGS.items() if getattr(rep, flag)]
+    if rep.tau_identifiable is False:
+        notes.append(tau_note(rep))
     fit = {"model_error_percent": rep.model_error_percent, "rms_error": rep.rms_error,
            "rms_error_percent": rep.rms_error_percent, "residual_norm": rep.residual_norm,
            "n_samples": rep.n_samples, "n_records": len(fitted), "x0": rep.x0,
@@ -163,11 +182,13 @@ def fit_actuator(data, r: Optional[Sequence[float]] = None,
                                     else sum(len(d) for d in held)),
            "verdict_threshold_percent": threshold, "verdict": verdict,
            "verdict_reasons": reasons, "warnings": notes}
+    if rep.tau is not None:
+        fit["tau_identifiable"] = bool(rep.tau_identifiable)
     if rep.x0_records is not None:
         fit["x0_records"] = rep.x0_records
     params = ActuatorParameters(aspi=aspi, tau=rep.tau, sample_time=dt,
                                 current_range=(lo, hi), structure=structure.to_dict(),
-                                fit=fit, source=source)
+                                fit=fit, source=source, tau_interval=rep.tau_interval)
     return params, rep
 
 

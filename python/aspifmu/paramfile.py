@@ -39,11 +39,11 @@ _FIT_FIELDS = {"model_error_percent": float, "rms_error": float, "rms_error_perc
                "x0": (float, type(None)), "x0_records": list, "warnings": list,
                "validation_error_percent": float, "validation": str,
                "n_validation_samples": int, "verdict_threshold_percent": float,
-               "verdict": str, "verdict_reasons": list}
+               "verdict": str, "verdict_reasons": list, "tau_identifiable": (bool, type(None))}
 _STRUCTURE_FIELDS = {"kind": str, "n_play": int, "n_shift": int, "rule": str,
                      "description": str}
-_FIELDS = ("format", "version", "aspi", "tau", "sample_time", "structure", "current_range",
-           "fit", "source")
+_FIELDS = ("format", "version", "aspi", "tau", "tau_interval", "sample_time", "structure",
+           "current_range", "fit", "source")
 
 
 def monotone_limit(aspi: AspiParameters) -> float:
@@ -115,6 +115,10 @@ class ActuatorParameters:
         ``residual_norm``, ``n_samples``, ``x0`` (um), ``warnings`` (list of str).
     source : str
         Where the data came from (file name), informative only.
+    tau_interval : (float, float) or None
+        [tau_lo, tau_hi] in s, the interval of tau its identification allows
+        (aspifmu.tau_profile); None when not known. ``fit["tau_identifiable"]`` says
+        whether it is narrow enough to count.
     """
 
     aspi: AspiParameters
@@ -124,6 +128,7 @@ class ActuatorParameters:
     structure: Dict[str, Any] = field(default_factory=dict)
     fit: Dict[str, Any] = field(default_factory=dict)
     source: str = ""
+    tau_interval: Optional[Tuple[float, float]] = None
 
     def __post_init__(self):
         if not isinstance(self.aspi, AspiParameters):
@@ -131,6 +136,16 @@ class ActuatorParameters:
         object.__setattr__(self, "tau", _number(self.tau, "tau", positive=True, optional=True))
         object.__setattr__(self, "sample_time", _number(self.sample_time, "sample_time",
                                                         positive=True, optional=True))
+        if self.tau_interval is not None:
+            band = self.tau_interval
+            if self.tau is None or not isinstance(band, (list, tuple)) or len(band) != 2:
+                raise ValueError(f"tau_interval: expected [tau_lo, tau_hi] in s around tau, "
+                                 f"got {band!r}")
+            t_lo, t_hi = (_number(b, "tau_interval", positive=True) for b in band)
+            if not t_lo <= self.tau <= t_hi:
+                raise ValueError(f"tau_interval = [{t_lo:g}, {t_hi:g}]: must hold tau = "
+                                 f"{self.tau:g} s")
+            object.__setattr__(self, "tau_interval", (t_lo, t_hi))
         rng = self.current_range
         if not isinstance(rng, (list, tuple)) or len(rng) != 2:
             raise ValueError(f"current_range: expected [v_min, v_max] in A, got {rng!r}")
@@ -157,10 +172,36 @@ class ActuatorParameters:
         lo, hi = self.current_range
         return lo, min(hi, LIMIT_MARGIN * monotone_limit(self.aspi))
 
+    @property
+    def tau_identifiable(self) -> bool:
+        """True when tau was identified and its fit did not find it unidentifiable."""
+        return self.tau is not None and self.fit.get("tau_identifiable") is not False
+
     def default_step(self) -> float:
         """Communication step for the FMUs' DefaultExperiment: nice_step(tau /
-        STEP_PER_TAU) (tau = 0.1 s when not identified)."""
-        return nice_step((0.1 if self.tau is None else self.tau) / STEP_PER_TAU)
+        STEP_PER_TAU) (tau = 0.1 s when not identified), except where that is below the
+        data's sample time and tau is not identifiable: the data's sample time then
+        (nice_step of it), a tau the data do not determine being no reason for a finer
+        step than they were taken with. step_note() says why a step is below it."""
+        step = nice_step((0.1 if self.tau is None else self.tau) / STEP_PER_TAU)
+        if self.sample_time is not None and step < self.sample_time and \
+                not self.tau_identifiable:
+            step = nice_step(self.sample_time)
+        return step
+
+    def step_note(self) -> Optional[str]:
+        """Why default_step() lies below the data's sample time (None when it does not)."""
+        step = self.default_step()
+        if self.sample_time is None or step >= self.sample_time * (1 - 1e-12):
+            return None
+        if self.tau_identifiable:
+            return (f"default step {step:g} s is below the data's sample time "
+                    f"{self.sample_time:g} s: the identified tau = {self.tau:.4g} s needs "
+                    f"a step <= tau/{STEP_PER_TAU:g} for a stable sampled loop "
+                    "(docs/timescale.md)")
+        return (f"default step {step:g} s is below the data's sample time "
+                f"{self.sample_time:g} s: nice_step rounds it down to 1, 2 or 5 times a "
+                "power of ten")
 
     def plant_start_values(self) -> Dict[str, Any]:
         """AspiActuator start values that make it this actuator (its digital twin)."""
@@ -180,7 +221,9 @@ class ActuatorParameters:
     # -- JSON --------------------------------------------------------------------------
     def to_dict(self) -> Dict[str, Any]:
         return {"format": FORMAT, "version": VERSION, "aspi": self.aspi.to_dict(),
-                "tau": self.tau, "sample_time": self.sample_time,
+                "tau": self.tau,
+                "tau_interval": None if self.tau_interval is None else list(self.tau_interval),
+                "sample_time": self.sample_time,
                 "structure": dict(self.structure), "current_range": list(self.current_range),
                 "fit": dict(self.fit), "source": self.source}
 
@@ -209,7 +252,8 @@ class ActuatorParameters:
             raise ValueError(f"aspi.{exc}") from None
         return cls(aspi=aspi, tau=data.get("tau"), sample_time=data.get("sample_time"),
                    current_range=data["current_range"], structure=data.get("structure", {}),
-                   fit=data.get("fit", {}), source=data.get("source", ""))
+                   fit=data.get("fit", {}), source=data.get("source", ""),
+                   tau_interval=data.get("tau_interval"))
 
     def to_json(self, indent: int = 2) -> str:
         return json.dumps(self.to_dict(), indent=indent)

@@ -1,5 +1,5 @@
 """``aspifmu identify DATA.csv [MORE.csv ...] [--out PARAMS.json] [--report REPORT.json] [--quasi-static]
-[--r ...] [--c ...] [--n-play N]``: fit the actuator to measured data and write its
+[--r ...] [--c ...] [--n-play N] [--tau-min S] [--tau-max S]``: fit the actuator to measured data and write its
 parameter file.
 
 DATA.csv has a header row naming the columns time, v and x in any case, each with an
@@ -59,6 +59,10 @@ def add_parser(subparsers):
                    help="shift slopes c_1..c_m (default: chosen from the current range)")
     i.add_argument("--n-play", type=int, default=None,
                    help="number of plays when the thresholds are chosen (default 8)")
+    i.add_argument("--tau-min", type=float, default=None, metavar="S",
+                   help="lower bound of the search of tau in s (default 1e-4)")
+    i.add_argument("--tau-max", type=float, default=None, metavar="S",
+                   help="upper bound of the search of tau in s (default 10)")
     i.set_defaults(func=run)
     return i
 
@@ -69,11 +73,22 @@ def run(args):
     from ..structure import DEFAULT_N_PLAY
     from ..verdict import THRESHOLD_PERCENT
 
+    tau_bounds = None
+    if args.tau_min is not None or args.tau_max is not None:
+        if args.quasi_static:
+            raise ValueError("--tau-min/--tau-max: a quasi-static fit has no tau; drop them "
+                             "or --quasi-static")
+        tau_bounds = (1e-4 if args.tau_min is None else args.tau_min,
+                      10.0 if args.tau_max is None else args.tau_max)
+        if not 0.0 < tau_bounds[0] < tau_bounds[1]:
+            raise ValueError(f"--tau-min {tau_bounds[0]:g} --tau-max {tau_bounds[1]:g}: need "
+                             "0 < tau-min < tau-max (seconds)")
     params, rep = fit_csv(args.data, r=args.r, c=args.c, quasi_static=args.quasi_static,
                           time_col=args.time_col, v_col=args.v_col, x_col=args.x_col,
                           validate=args.validate or (),
                           threshold=THRESHOLD_PERCENT if args.threshold is None else args.threshold,
-                          n_play=DEFAULT_N_PLAY if args.n_play is None else args.n_play)
+                          n_play=DEFAULT_N_PLAY if args.n_play is None else args.n_play,
+                          tau_bounds=tau_bounds)
     out = Path(args.out)
     params.save(out)
     if args.report:
@@ -84,6 +99,10 @@ def run(args):
     print(f"identified {rep.n_samples} samples{records}: model error (eq. 87) "
           f"{rep.model_error_percent:.3f} %, rms {rep.rms_error:.4g} um"
           + (f", tau = {rep.tau:.6g} s" if rep.tau is not None else " (quasi-static)"))
+    if rep.tau_interval is not None:
+        t_lo, t_hi = rep.tau_interval
+        print(f"  tau interval [{t_lo:.6g}, {t_hi:.6g}] s (ratio {t_hi / t_lo:.3g}): "
+              + ("identifiable" if rep.tau_identifiable else "NOT identifiable"))
     print(f"  current range {lo:.6g} .. {hi:.6g} A; {params.structure['description']}")
     a = params.aspi
     for name in ("p0", "p", "r", "q", "c", "g1", "g2"):
@@ -94,6 +113,8 @@ def run(args):
           f"vMax {v_max:.6g} A")
     for note in params.fit["warnings"]:
         print(f"  warning: {note}")
+    if params.step_note():
+        print(f"  note: {params.step_note()}")
     print(f"parameter file written to {out}")
     _print_verdict(params.fit)
     return 0
