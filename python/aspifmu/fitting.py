@@ -26,7 +26,9 @@ from scipy.optimize import nnls
 from threadpoolctl import threadpool_limits
 
 from . import _core
+from .monotone import check_monotone_to, monotone_map
 from .operators import _series, hysteresis
+from .paramfile import monotone_limit
 from .params import AspiParameters, _as_scalar
 from .records import MultiFit, as_records
 from .tau_profile import estimate_tau
@@ -91,6 +93,9 @@ class IdentificationReport:
     x0_records
         each record's initial displacement (several records with dt; x0 is then the
         first one's), None otherwise
+    monotone_bound
+        True when g1 was held at the bound that keeps the model increasing up to
+        monotone_to (aspifmu.monotone)
     """
 
     model_error_percent: float
@@ -112,6 +117,7 @@ class IdentificationReport:
     e_m: np.ndarray = field(repr=False)
     record_starts: List[int] = field(default_factory=lambda: [0])
     x0_records: Optional[List[float]] = None
+    monotone_bound: bool = False
 
     def to_dict(self) -> Dict[str, Any]:
         """The scalar entries (no series), e.g. for JSON."""
@@ -219,8 +225,8 @@ def _check_inputs(v, x, dt, x0, tau_bounds, n_columns):
 
 def identify(v, x, r, c, dt: Optional[float] = None, *, x0: Optional[float] = None,
              tau_bounds: Tuple[float, float] = (1e-4, 10.0), R1: float = DEFAULT_R1,
-             p0_min: float = DEFAULT_P0_MIN,
-             structure: str = "aspi") -> Tuple[AspiParameters, IdentificationReport]:
+             p0_min: float = DEFAULT_P0_MIN, structure: str = "aspi",
+             monotone_to: Optional[float] = None) -> Tuple[AspiParameters, IdentificationReport]:
     """Fit the ASPI weights (and, with dt, the time constant tau) to samples (v, x).
 
     v: input current per sample (A); x: measured displacement per sample (um); or
@@ -235,14 +241,25 @@ def identify(v, x, r, c, dt: Optional[float] = None, *, x0: Optional[float] = No
     p0_min: lower bound on p0 (a valid model needs p0 > 0; data that a quasi-static fit
     cannot explain may push p0 there, flagged as report.p0_at_bound);
     structure: "aspi" (default) fits the whole model; "pi" fits the symmetric PI model
-    alone, p0 and the play weights (no shift operators, g1 = g2 = 0; c is ignored).
+    alone, p0 and the play weights (no shift operators, g1 = g2 = 0; c is ignored);
+    monotone_to: a current (A) up to which the model must increase for every memory
+    state (aspifmu.paramfile.monotone_limit): g1 is then held at the bound that makes it
+    so (aspifmu.monotone; use it when an unconstrained fit folds back inside the data).
     Returns (AspiParameters, IdentificationReport).
     """
     with threadpool_limits(limits=1, user_api="blas"):
-        return _identify(v, x, r, c, dt, x0, tau_bounds, R1, p0_min, structure)
+        params, report = _identify(v, x, r, c, dt, x0, tau_bounds, R1, p0_min, structure)
+        if monotone_to is None or structure != "aspi":
+            return params, report
+        bound = check_monotone_to(monotone_to)
+        if monotone_limit(params) >= bound:
+            return params, report
+        params, report = _identify(v, x, r, c, dt, x0, tau_bounds, R1, p0_min, structure, bound)
+        report.monotone_bound = True
+        return params, report
 
 
-def _identify(v, x, r, c, dt, x0, tau_bounds, R1, p0_min, structure):
+def _identify(v, x, r, c, dt, x0, tau_bounds, R1, p0_min, structure, monotone_to=None):
     """identify() on one BLAS thread."""
     if structure not in ("aspi", "pi"):
         raise ValueError(f"structure = {structure!r}: use 'aspi' (the whole model) or 'pi' "
@@ -266,23 +283,28 @@ def _identify(v, x, r, c, dt, x0, tau_bounds, R1, p0_min, structure):
     if not (np.isfinite(p0_min) and p0_min > 0.0):
         raise ValueError(f"p0_min = {p0_min}: must be finite and > 0 (a valid model needs p0 > 0)")
 
+    # g1 held to the monotone bound: the weights solved for are Lambda = T y (monotone.py)
+    T = None if monotone_to is None else monotone_map(n_play, template.c, monotone_to)
+    n_solve = n_weights if T is None else T.shape[1]
+
     def columns(series):  # every record's operators start from memory 0 (records.py)
-        return np.asfortranarray(_core.regressors(template.core(), series)[:, :n_weights])
+        C = _core.regressors(template.core(), series)[:, :n_weights]
+        return np.asfortranarray(C if T is None else C @ T)
     Cs = [columns(a) for a in vs]
     n_total = sum(a.size for a in vs)
     # p0 >= p0_min: solve for p0 - p0_min >= 0 against x minus the p0_min v contribution.
-    shift0 = np.zeros(n_weights)
+    shift0 = np.zeros(n_solve)
     shift0[0] = p0_min
 
     tau = None
     x0_hat = [None] * len(vs)
     estimate = None
     if dt is None:
-        M = np.empty((n_total, n_weights + 1), order="F")
+        M = np.empty((n_total, n_solve + 1), order="F")
         row = 0
         for C, xr in zip(Cs, xs, strict=True):
-            M[row:row + xr.size, :n_weights] = C
-            M[row:row + xr.size, n_weights] = xr - p0_min * C[:, 0]
+            M[row:row + xr.size, :n_solve] = C
+            M[row:row + xr.size, n_solve] = xr - p0_min * C[:, 0]
             row += xr.size
         lam, _ = _nnls_work(M)
         lam = lam + shift0
@@ -300,13 +322,16 @@ def _identify(v, x, r, c, dt, x0, tau_bounds, R1, p0_min, structure):
         y = fit.weights(log_tau)
         if y is None:  # the Gram matrix is not numerically positive definite
             y, _ = _nnls_work(fit.fill(log_tau), fit.free)
-        lam = y[:n_weights] + shift0
+        lam = y[:n_solve] + shift0
         if many:
             x0_hat = fit.split(y)
         else:
-            x0_hat = [float(y[n_weights]) if x0s[0] is None else x0s[0]]
+            x0_hat = [float(y[n_solve]) if x0s[0] is None else x0s[0]]
         tau = float(np.exp(log_tau))
 
+    if T is not None:
+        lam = T @ lam
+        Cs = [np.asfortranarray(_core.regressors(template.core(), a)[:, :n_weights]) for a in vs]
     p0_at_bound = bool(lam[0] <= p0_min * (1.0 + 1e-9))
     params = AspiParameters(p0=float(lam[0]), p=lam[1:1 + n_play], r=template.r,
                             q=lam[1 + n_play:1 + n_play + n_shift], c=template.c,

@@ -16,7 +16,7 @@ from . import _core
 from .csvio import Measurements, read_measurements, uniform_sample_time
 from .fitting import IdentificationReport, identify
 from .operators import hysteresis
-from .paramfile import ActuatorParameters
+from .paramfile import LIMIT_MARGIN, ActuatorParameters
 from .structure import DEFAULT_N_PLAY, given_structure, structure_for_range
 from .verdict import HOLDOUT_FRACTION, THRESHOLD_PERCENT, eq87_error, family_mismatch, judge
 
@@ -28,6 +28,9 @@ _FLAG_WARNINGS = {
     "p0_at_bound": "p0 ended at its lower bound: the data do not support a linear term "
                    "(check the units, try other thresholds)",
     "saturation_active": "the saturation bound R1 was reached: the fit is not exact there",
+    "monotone_bound": "g1 was held at the bound that keeps the model increasing over the "
+                      "data's currents (the fit alone folded back inside them; "
+                      "aspifmu.monotone)",
 }
 
 
@@ -161,7 +164,9 @@ def fit_actuator(data, r: Optional[Sequence[float]] = None,
     many = len(fitted) > 1
     v = [d.v for d in fitted] if many else fitted[0].v
     x = [d.x for d in fitted] if many else fitted[0].x
+    # the controller's vMax = min(v_max, LIMIT_MARGIN v+) must reach the data's v_max
     aspi, rep = identify(v, x, np.array(structure.r), np.array(structure.c), dt=dt,
+                         monotone_to=hi / LIMIT_MARGIN if hi > 0.0 else None,
                          **({} if tau_bounds is None else {"tau_bounds": tau_bounds}))
     scale = max(float(np.max(np.abs(d.x))) for d in records + held_given)
     validation_error = _validation_error(aspi, rep, dt, held, tail, scale)
