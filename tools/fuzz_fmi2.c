@@ -10,9 +10,19 @@
  * recovering from the Error state by fmi2Reset or fmi2SetFMUstate most of the time so that
  * every state is visited. After every call it checks: the status is OK, Warning, Discard or
  * Error; every Discard and Error came with a logger message of that status during the call;
- * and after every fmi2DoStep: fmi2LastSuccessfulTime is finite and every output finite. Prints the counts and exits 1 on the first violation (a sanitizer report aborts). */
+ * and after every fmi2DoStep: fmi2LastSuccessfulTime is finite and every output finite. Prints the counts and exits 1 on the first violation (a sanitizer report aborts).
+ *
+ *   fuzz_fmi2 BINARY.so CALLS SEED --strict
+ *
+ * also holds the glue audit's strict promises (tools/glue_audit.py): every refusal of
+ * fmi2ExitInitializationMode begins with the parameter or input to change ("name = ..."); no
+ * fmi2DoStep is refused for a reason other than its arguments or an input (a parameter accepted
+ * at initialisation never fails a step: no "model defect"); and every blob fmi2SerializeFMUstate
+ * writes is accepted by fmi2DeSerializeFMUstate (unless it holds a non-finite input, which the
+ * next step refuses; docs/fmu-state.md, V1). */
 #include <dlfcn.h>
 #include <math.h>
+#include <stdarg.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -26,13 +36,47 @@
 
 static int last_status = -1; /* status of the last logger message */
 static long messages;
+static char last_text[1024]; /* the last logger message */
 
 static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status, fmi2String category,
                    fmi2String message, ...)
 {
-    (void)env; (void)name; (void)category; (void)message;
+    va_list ap;
+    (void)env; (void)name; (void)category;
+    va_start(ap, message);
+    vsnprintf(last_text, sizeof last_text, message, ap);
+    va_end(ap);
     last_status = (int)status;
     ++messages;
+}
+
+/* Whether text begins with the name of a parameter or input of m, followed by " = " (an
+ * array element "p[3] = " too). */
+static int names_a_setting(const ModelInterface *m, const char *text)
+{
+    size_t k;
+    for (k = 0; k < m->n_variables; k++) {
+        const ModelVariable *v = &m->variables[k];
+        size_t n = strlen(v->name);
+        if ((v->causality == MV_PARAMETER || v->causality == MV_INPUT) && strncmp(text, v->name, n) == 0 &&
+            strncmp(text + n, " = ", 3) == 0)
+            return 1;
+    }
+    return 0;
+}
+
+/* The strict checks of a refusal of fn (message last_text): NULL or the promise broken. */
+static const char *strict_problem(const ModelInterface *m, const char *fn)
+{
+    const char *text = strstr(last_text, ": ");
+    const char *model = strstr(last_text, "refused, state unchanged: ");
+    if (strstr(last_text, "illegal call sequence") || !text) return NULL;
+    if (strcmp(fn, "fmi2ExitInitializationMode") == 0 && !names_a_setting(m, text + 2))
+        return "an initialisation refusal that does not begin with the parameter or input to change";
+    if (strcmp(fn, "fmi2DoStep") == 0 &&
+        (strstr(last_text, "model defect") || (model && !names_a_setting(m, model + 26))))
+        return "a deferred refusal: a step failed for a reason other than its arguments or an input";
+    return NULL;
 }
 
 static uint64_t rng_state;
@@ -77,7 +121,9 @@ static uint64_t fnv1a(const unsigned char *p, size_t n)
     return h;
 }
 
-static long calls, violations, discards, errors, steps_ok, deserialized_ok, restored_ok;
+static long calls, violations, discards, errors, steps_ok, deserialized_ok, restored_ok, own_blobs_ok;
+static int strict;
+static const ModelInterface *model_of_lib;
 
 static void fail(const char *what, long call)
 {
@@ -97,10 +143,31 @@ static fmi2Status checked(fmi2Status st, long before, const char *fn)
             fail("unexplained status", calls);
         }
         if (st == fmi2Error) ++errors; else ++discards;
+        if (strict && st == fmi2Error) {
+            const char *problem = strict_problem(model_of_lib, fn);
+            if (problem) {
+                fprintf(stderr, "fuzz_fmi2: %s: %s\n", problem, last_text);
+                fail("strict mode", calls);
+            }
+        }
     }
     return st;
 }
 #define CALL(fn, ...) checked(fn(__VA_ARGS__), messages, #fn)
+
+/* Whether a serialized state holds a non-finite Real input (its model data start at byte 80). */
+static int nonfinite_input(const ModelInterface *m, const unsigned char *blob)
+{
+    size_t k;
+    for (k = 0; k < m->n_variables; k++) {
+        const ModelVariable *v = &m->variables[k];
+        double x;
+        if (v->type != MV_REAL || v->causality != MV_INPUT) continue;
+        memcpy(&x, blob + 80 + v->offset, sizeof x);
+        if (!isfinite(x)) return 1;
+    }
+    return 0;
+}
 
 int main(int argc, char **argv)
 {
@@ -117,10 +184,11 @@ int main(int argc, char **argv)
     fmi2ValueReference reals[256], ints[64], bools[64], outputs[128];
     size_t n_reals = 0, n_ints = 0, n_bools = 0, n_outputs = 0, k;
     if (argc < 4) {
-        fprintf(stderr, "usage: fuzz_fmi2 BINARY.so CALLS SEED\n");
+        fprintf(stderr, "usage: fuzz_fmi2 BINARY.so CALLS SEED [--strict]\n");
         return 2;
     }
     n_calls = atol(argv[2]);
+    strict = argc > 4 && strcmp(argv[4], "--strict") == 0;
     rng_state = strtoull(argv[3], NULL, 10);
     lib = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
     if (!lib) {
@@ -130,6 +198,7 @@ int main(int argc, char **argv)
     {
         const ModelInterface *(*model)(void) = (const ModelInterface *(*)(void))sym(lib, "aspifmu_model");
         m = model();
+        model_of_lib = m;
     }
     for (k = 0; k < m->n_variables; k++) {
         const ModelVariable *v = &m->variables[k];
@@ -222,6 +291,15 @@ int main(int argc, char **argv)
                     unsigned char *buf = malloc(size);
                     size_t given = chance() < 0.05 ? size - 1 : size;
                     st = CALL(fmi2SerializeFMUstate, c, s, (fmi2Byte *)buf, given);
+                    if (strict && st == fmi2OK && !nonfinite_input(m, buf)) { /* its own blob is accepted */
+                        fmi2FMUstate back = NULL;
+                        if (CALL(fmi2DeSerializeFMUstate, c, (const fmi2Byte *)buf, size, &back) != fmi2OK) {
+                            fprintf(stderr, "fuzz_fmi2: own blob refused: %s\n", last_text);
+                            fail("strict mode: the FMU refused a blob it serialized", calls);
+                        }
+                        ++own_blobs_ok;
+                        CALL(fmi2FreeFMUstate, c, &back);
+                    }
                     if (st == fmi2OK && n_blobs < MAX_BLOBS) {
                         blobs[n_blobs] = buf;
                         blob_size[n_blobs++] = size;
@@ -323,8 +401,9 @@ int main(int argc, char **argv)
         for (i = 0; i < n_blobs; i++) free(blobs[i]);
         fmi2FreeInstance(c); /* frees the live FMU states too */
     }
-    printf("calls %ld steps_ok %ld deserialized_ok %ld restored_ok %ld errors %ld discards %ld violations %ld\n",
-           calls, steps_ok, deserialized_ok, restored_ok, errors, discards, violations);
+    printf("calls %ld steps_ok %ld deserialized_ok %ld restored_ok %ld errors %ld discards %ld own_blobs_ok %ld "
+           "violations %ld\n", calls, steps_ok, deserialized_ok, restored_ok, errors, discards, own_blobs_ok,
+           violations);
     dlclose(lib);
     return violations ? 1 : 0;
 }

@@ -114,11 +114,12 @@ static int initialize(void *data, double t0, char *msg, size_t msg_size)
 }
 
 /* The invariants A1-A6 of docs/fmu-state.md. */
-static int validate_state(const void *data, double t0, char *msg, size_t msg_size)
+static int validate_state(const void *data, double t0, double t, char *msg, size_t msg_size)
 {
     const ActuatorData *d = (const ActuatorData *)data;
     FirstOrderStep k;
     (void)t0;
+    (void)t;
     if (check_parameters(d, msg, msg_size) != MODEL_OK) return MODEL_ERROR;
     if (aspi_memory_check(&d->prm, &d->mem, msg, msg_size) != 0) return MODEL_ERROR;
     if (d->u != aspi_eval(&d->prm, &d->mem, d->mem.v))

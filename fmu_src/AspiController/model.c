@@ -299,8 +299,32 @@ static int initialize(void *data, double t0, char *msg, size_t msg_size)
     return MODEL_OK;
 }
 
-/* The invariants C1-C6 of docs/fmu-state.md. */
-static int validate_state(const void *data, double t0, char *msg, size_t msg_size)
+/* C8 of docs/fmu-state.md: the outputs of the last sample as the state determines them.
+ * They are computed from the inputs at the sample (which may have been set again since) and
+ * the estimates before the adaptation, so what can be recomputed is compared and the rest is
+ * held to the relations the law keeps between them. */
+static int outputs_of_the_state(const ControllerData *d, double t, char *msg, size_t msg_size)
+{
+    const PpcParams *p = &d->eff;
+    (void)t;
+    if (!(d->zetaCap >= p->zetaMin && d->zetaCap <= p->zetaMax && d->zetaHat <= d->zetaCap))
+        return model_error(msg, msg_size, "zetaCap = %g: outside [zetaMinEff, zetaMaxEff] = [%g, %g] or below "
+                           "zetaHat = %g", d->zetaCap, p->zetaMin, p->zetaMax, d->zetaHat);
+    if (d->st.funnelResets == 0 && (d->st.rho0 != p->rho0 || d->st.tReset != 0.0))
+        return model_error(msg, msg_size, "rho: the performance function starts at rho0 = %g at %g although "
+                           "funnelResets = 0 (never re-initialised: rho0 = %g at 0)", d->st.rho0, d->st.tReset,
+                           p->rho0);
+    if (d->st.stepChecked && d->mode == 1 && !d->inFunnel && d->st.funnelResets == 0)
+        return model_error(msg, msg_size, "inFunnel = 0: in mode 1 a funnel exit re-initialises the funnel, "
+                           "but funnelResets = 0");
+    if (d->st.stepChecked && d->v != d->mem.v)
+        return model_error(msg, msg_size, "v = %.17g is not the command the inverse committed last (%.17g)",
+                           d->v, d->mem.v);
+    return MODEL_OK;
+}
+
+/* The invariants C1-C8 of docs/fmu-state.md. */
+static int validate_state(const void *data, double t0, double t, char *msg, size_t msg_size)
 {
     const ControllerData *d = (const ControllerData *)data;
     const PpcParams *p = &d->eff;
@@ -351,7 +375,7 @@ static int validate_state(const void *data, double t0, char *msg, size_t msg_siz
     if (d->inverseEvaluations < 0 || d->inverseEvaluations > ASPI_INVERSE_MAX_ITER)
         return model_error(msg, msg_size, "inverseEvaluations = %d: outside 0..%d", d->inverseEvaluations,
                            ASPI_INVERSE_MAX_ITER);
-    return MODEL_OK;
+    return outputs_of_the_state(d, t, msg, msg_size);
 }
 
 static int do_step(void *data, double t, double h, char *msg, size_t msg_size)

@@ -48,6 +48,12 @@ static const ModelVariable variables[] = {
     STEP_ROWS(5), STEP_ROWS(6), STEP_ROWS(7), STEP_ROWS(8),
 };
 
+/* Magnitude bound of the reference's Real parameters, the actuator's (aspi_params.h): within
+ * it x_d and dx_d are finite at every t (|x_d| <= |offset| + |amplitude| <= 2e12,
+ * |dx_d| <= amplitude omega <= 1e24), so no parameter accepted at initialisation can make a
+ * later step fail. */
+#define REFERENCE_LIMIT 1e12
+
 static void evaluate(ReferenceData *d, double t)
 {
     int i;
@@ -55,6 +61,8 @@ static void evaluate(ReferenceData *d, double t)
     switch (d->kind) {
     case 1:
         arg = d->omega * t + d->phase;
+        if (!isfinite(arg)) /* |t| > 1e296: the phase is not resolvable in a double at all */
+            arg = d->phase;
         d->xd = d->offset + d->amplitude * sin(arg);
         d->dxd = d->amplitude * d->omega * cos(arg);
         break;
@@ -78,35 +86,28 @@ static void reset(void *data)
 
 static int check_parameters(const ReferenceData *d, char *msg, size_t msg_size)
 {
+    const struct { const char *name; double value; } real[] = {
+        {"amplitude", d->amplitude}, {"omega", d->omega}, {"phase", d->phase}, {"offset", d->offset},
+    };
+    size_t k;
     int i;
-    if (d->kind < 0 || d->kind > 2) {
-        snprintf(msg, msg_size, "kind = %d: must be 0 (constant), 1 (sine) or 2 (steps)", d->kind);
-        return MODEL_ERROR;
-    }
-    if (!isfinite(d->amplitude) || !isfinite(d->phase) || !isfinite(d->offset)) {
-        snprintf(msg, msg_size, "%s = %g: must be finite",
-                 !isfinite(d->amplitude) ? "amplitude" : !isfinite(d->phase) ? "phase" : "offset",
-                 !isfinite(d->amplitude) ? d->amplitude : !isfinite(d->phase) ? d->phase : d->offset);
-        return MODEL_ERROR;
-    }
-    if (!isfinite(d->omega) || d->omega < 0.0) {
-        snprintf(msg, msg_size, "omega = %g: the angular frequency must be finite and >= 0", d->omega);
-        return MODEL_ERROR;
-    }
-    if (d->nSteps < 0 || d->nSteps > N_STEPS) {
-        snprintf(msg, msg_size, "nSteps = %d: must be 0 to %d", d->nSteps, N_STEPS);
-        return MODEL_ERROR;
-    }
+    if (d->kind < 0 || d->kind > 2)
+        return model_error(msg, msg_size, "kind = %d: must be 0 (constant), 1 (sine) or 2 (steps)", d->kind);
+    for (k = 0; k < sizeof real / sizeof real[0]; k++)
+        if (!(fabs(real[k].value) <= REFERENCE_LIMIT))
+            return model_error(msg, msg_size, "%s = %g: must be finite and within +-%g", real[k].name,
+                               real[k].value, REFERENCE_LIMIT);
+    if (d->omega < 0.0)
+        return model_error(msg, msg_size, "omega = %g: the angular frequency must be >= 0", d->omega);
+    if (d->nSteps < 0 || d->nSteps > N_STEPS)
+        return model_error(msg, msg_size, "nSteps = %d: must be 0 to %d", d->nSteps, N_STEPS);
     for (i = 0; i < d->nSteps; i++) {
-        if (!isfinite(d->stepTime[i]) || (i > 0 && !(d->stepTime[i] > d->stepTime[i - 1]))) {
-            snprintf(msg, msg_size, "stepTime[%d] = %g: must be finite and later than the step before",
-                     i + 1, d->stepTime[i]);
-            return MODEL_ERROR;
-        }
-        if (!isfinite(d->stepLevel[i])) {
-            snprintf(msg, msg_size, "stepLevel[%d] = %g: must be finite", i + 1, d->stepLevel[i]);
-            return MODEL_ERROR;
-        }
+        if (!isfinite(d->stepTime[i]) || (i > 0 && !(d->stepTime[i] > d->stepTime[i - 1])))
+            return model_error(msg, msg_size, "stepTime[%d] = %g: must be finite and later than the step before",
+                               i + 1, d->stepTime[i]);
+        if (!(fabs(d->stepLevel[i]) <= REFERENCE_LIMIT))
+            return model_error(msg, msg_size, "stepLevel[%d] = %g: must be finite and within +-%g", i + 1,
+                               d->stepLevel[i], REFERENCE_LIMIT);
     }
     return MODEL_OK;
 }
@@ -119,10 +120,20 @@ static int initialize(void *data, double t0, char *msg, size_t msg_size)
     return MODEL_OK;
 }
 
-static int validate_state(const void *data, double t0, char *msg, size_t msg_size)
+/* R1, R2 of docs/fmu-state.md: the outputs are a function of the parameters and the time,
+ * so they are recomputed at the communication point t and must be the blob's, bit for bit. */
+static int validate_state(const void *data, double t0, double t, char *msg, size_t msg_size)
 {
+    const ReferenceData *d = (const ReferenceData *)data;
+    ReferenceData expect = *d;
     (void)t0;
-    return check_parameters((const ReferenceData *)data, msg, msg_size);
+    if (check_parameters(d, msg, msg_size) != MODEL_OK)
+        return MODEL_ERROR;
+    evaluate(&expect, t);
+    if (expect.xd != d->xd || expect.dxd != d->dxd)
+        return model_error(msg, msg_size, "xd = %g, dxd = %g: not the signal of kind %d at t = %.17g (%g, %g)",
+                           d->xd, d->dxd, d->kind, t, expect.xd, expect.dxd);
+    return MODEL_OK;
 }
 
 static int do_step(void *data, double t, double h, char *msg, size_t msg_size)

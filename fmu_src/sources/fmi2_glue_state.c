@@ -313,7 +313,8 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
                          bad->name, bad->vr, bad->type == MV_REAL ? "a value that is not finite"
                                                                   : "a Boolean that is neither 0 nor 1");
     inst->msg[0] = '\0';
-    if (glue.initialized && m->validate_state(inst->scratch, glue.start_time, inst->msg, sizeof inst->msg) != MODEL_OK)
+    if (glue.initialized && m->validate_state(inst->scratch, glue.start_time, glue.time, inst->msg,
+                                             sizeof inst->msg) != MODEL_OK)
         return glue_fail(inst, __func__, "inconsistent model state in the blob: %s",
                          inst->msg[0] ? inst->msg : "refused by the model");
     s = target_state(inst, __func__, FMUstate);

@@ -231,6 +231,15 @@ static fmi2Status set_values(Instance *inst, const char *fn, ModelVarType type,
         if (rule[vr[i]] >= refused_from) return set_refused(inst, fn, find_var(inst, type, vr[i]));
     if (type == MV_REAL) {
         const fmi2Real *in = (const fmi2Real *)value;
+        /* a parameter is never NaN or infinite, in use or not (an unused array slot too):
+         * refused here, so that every state the FMU can be in serializes to a blob it accepts
+         * (docs/fmu-state.md, V1); inputs are checked at the step that uses them */
+        for (i = 0; i < nvr; i++)
+            if (!isfinite(in[i]) && find_var(inst, type, vr[i])->causality == MV_PARAMETER) {
+                const ModelVariable *v = find_var(inst, type, vr[i]);
+                return glue_fail(inst, fn, "%s = %g: a parameter must be a finite number (vr %u); nothing was set",
+                                 v->name, in[i], v->vr);
+            }
         for (i = 0; i < nvr; i++) memcpy(data + off[vr[i]], &in[i], sizeof in[i]);
     } else if (type == MV_INTEGER) {
         const fmi2Integer *in = (const fmi2Integer *)value;

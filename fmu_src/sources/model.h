@@ -76,10 +76,12 @@ typedef struct {
     int (*do_step)(void *data, double t, double h, char *msg, size_t msg_size);
     /* A model state about to be loaded from a serialized FMU state that was initialised
      * (fmi2ExitInitializationMode had succeeded): MODEL_OK only when it is one the model
-     * could have reached from start time t0 (parameters valid as at initialisation, counts
-     * within capacity, internal state consistent, outputs finite); else MODEL_ERROR with
-     * msg naming the first field that is not. The invariants are listed in docs/fmu-state.md. */
-    int (*validate_state)(const void *data, double t0, char *msg, size_t msg_size);
+     * could have reached from start time t0 by the communication point t (parameters valid
+     * as at initialisation, counts within capacity, internal state consistent, outputs those
+     * of the state: what is a function of the state and t recomputed and compared, the rest
+     * within the bounds the model keeps); else MODEL_ERROR with msg naming the first field
+     * that is not. The invariants are listed in docs/fmu-state.md. */
+    int (*validate_state)(const void *data, double t0, double t, char *msg, size_t msg_size);
 } ModelInterface;
 
 /* The parts of a model's ModelInterface that every model writes alike: its variable table

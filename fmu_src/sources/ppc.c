@@ -6,6 +6,40 @@
 
 #define FAIL(...) do { if (msg && msg_size) snprintf(msg, msg_size, __VA_ARGS__); return 1; } while (0)
 
+static double centre_slope(const PpcParams *prm);
+
+/* The parameters in effect (ppc_scale) and the loop gain built from them must be finite, so
+ * that no output of the law is an infinity or a NaN: each refusal names the parameter whose
+ * value is the extreme one (ppc_params_check has checked every value is within the limit). */
+static int scaled_check(const PpcParams *prm, char *msg, size_t msg_size)
+{
+    PpcParams eff;
+    const double *v = &eff.tauModel;
+    double slope, robust;
+    size_t i, n = sizeof eff / sizeof eff.tauModel;
+    ppc_scale(prm, &eff);
+    for (i = 0; i < n; i++)
+        if (!isfinite(v[i]))
+            break;
+    if (i < n || !(eff.zetaMin > 0.0))
+        FAIL("tauModel = %g: too small: the scale S = %g s / tauModel makes a parameter in effect (*Eff) "
+             "infinite or zetaMinEff zero", prm->tauModel, ASPI_PPC_TAU_REF);
+    slope = centre_slope(&eff);
+    if (!isfinite(slope))
+        FAIL("%s = %g: too close to 0: the funnel's slope 1/|Mlow| + 1/Mup is not finite",
+             -prm->Mlow < prm->Mup ? "Mlow" : "Mup", -prm->Mlow < prm->Mup ? prm->Mlow : prm->Mup);
+    robust = eff.DMax * slope / eff.satWidth;
+    if (!isfinite(robust))
+        FAIL("satWidth = %g: too small for DMaxEff = %g and Mlow = %g, Mup = %g: DMaxEff (1/|Mlow| + 1/Mup) / "
+             "(2 satWidth) is not finite", prm->satWidth, eff.DMax, prm->Mlow, prm->Mup);
+    if (!isfinite(ppc_loop_gain(&eff)))
+        FAIL("rhoInf = %g: too small: the loop gain k1Eff + DMaxEff (1/|Mlow| + 1/Mup) / (2 satWidth rhoInf) "
+             "is not finite", prm->rhoInf);
+    if (msg && msg_size)
+        msg[0] = '\0';
+    return 0;
+}
+
 int ppc_params_check(const PpcParams *prm, char *msg, size_t msg_size)
 {
     const struct { const char *name; double value; } all[] = {
@@ -56,9 +90,7 @@ int ppc_params_check(const PpcParams *prm, char *msg, size_t msg_size)
         FAIL("satWidth = %g: the boundary layer of sat(z1) must be > 0", prm->satWidth);
     if (prm->vMin >= prm->vMax)
         FAIL("vMin = %g: must be < vMax = %g", prm->vMin, prm->vMax);
-    if (msg && msg_size)
-        msg[0] = '\0';
-    return 0;
+    return scaled_check(prm, msg, msg_size);
 }
 
 int ppc_state_check(const PpcParams *prm, const PpcState *st, char *msg, size_t msg_size)
@@ -142,7 +174,7 @@ double ppc_step_limit(const PpcParams *eff, int delayed)
         limit = eff->tauModel * log1p(1.0 / G);
     } else {
         /* z^2 - phi z + (1 - phi) G = 0 has real roots <=> phi^2 + 4 G phi - 4 G >= 0 */
-        phi = 2.0 * (sqrt(G * G + G) - G);
+        phi = 2.0 / (1.0 + sqrt(1.0 + 1.0 / G)); /* = 2 (sqrt(G^2 + G) - G), without G^2 */
         limit = -eff->tauModel * log(phi);
     }
     return limit < ASPI_PPC_LIMIT ? limit : ASPI_PPC_LIMIT;

@@ -70,7 +70,15 @@ class ControllerData(ctypes.Structure):
 # the mode 2 outputs that are fields of the PI's state
 PI_OUTPUTS = {"piIntegral": "pi.integral", "piKp": "pi.gains.kp", "piKi": "pi.gains.ki"}
 
-MIRRORS = {"AspiActuator": (ActuatorData, "prm"), "AspiController": (ControllerData, "est")}
+
+class ReferenceData(ctypes.Structure):
+    _fields_ = [("kind", c_int), ("nSteps", c_int), ("amplitude", c_double), ("omega", c_double),
+                ("phase", c_double), ("offset", c_double), ("stepTime", D8), ("stepLevel", D8), ("xd", c_double),
+                ("dxd", c_double)]
+
+
+MIRRORS = {"AspiActuator": (ActuatorData, "prm"), "AspiController": (ControllerData, "est"),
+           "AspiReference": (ReferenceData, None)}
 
 # offsets of the glue part's fields in a blob (docs/fmu-state.md)
 GLUE = {"state": (32, "<I"), "last_step_status": (36, "<I"), "time": (40, "<d"), "last_successful": (48, "<d"),
@@ -95,6 +103,9 @@ def _offset(struct, path):
 def field_path(model_id, name):
     """The data struct field of an FMU variable."""
     _struct, params = MIRRORS[model_id]
+    m = re.fullmatch(r"(\w+)\[(\d+)\]", name)
+    if m and params is None:
+        return f"{m.group(1)}[{int(m.group(2)) - 1}]"  # an array of the model's own (1-based names)
     m = re.fullmatch(r"(\w)\[(\d+)\]", name)
     if m:
         return f"{params}.{m.group(1)}[{int(m.group(2)) - 1}]"

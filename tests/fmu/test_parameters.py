@@ -1,13 +1,15 @@
 """Every parameter and input start value of both FMUs against every kind of bad value
 (issue 14, defect 4): NaN, +-inf, +-1e308, 0, a negative value, unsorted where order
-matters, beyond capacity. Each value is either refused at fmi2ExitInitializationMode with a
-message naming the variable, or accepted -- and then only when listed below with the reason
+matters, beyond capacity. Each value is either refused -- when set (a parameter NaN or
+infinite, also in an unused slot) or at fmi2ExitInitializationMode -- with a message naming
+the variable, or accepted -- and then only when listed below with the reason
 -- after which steps with it succeed (no bad value is accepted at initialisation and refused
 only later)."""
 import math
 import re
 
 import pytest
+from fmpy.fmi1 import FMICallException
 from host import Host, fmi2Error, fmi2OK
 
 ACT, CTRL = "AspiActuator", "AspiController"
@@ -75,7 +77,7 @@ def cases(md, model_id):
             values.update({f"{v.name}={n}": n for n in range(N_PLAY + 1 if v.name == "nPlay" else N_SHIFT + 1,
                                                              CAPACITY[v.name] + 1)})
         if v.name == "mode":
-            values["unknown mode"] = 2
+            values["unknown mode"] = 3  # 0, 1 and 2 are modes
         base, i = slot(v.name)
         if base == "r" and 1 <= i <= N_PLAY:  # unsorted: below the previous threshold, or above the next
             neighbour = f"r[{i - 1}]" if i > 1 else f"r[{i + 1}]"
@@ -120,9 +122,15 @@ def test_every_start_value_is_refused_by_its_name_or_accepted_for_good(fmus, mod
     for name, kind, value in all_cases:
         h = Host(fmus[model_id])
         try:
-            h.enter(**{name: value})
-            status = h.status("fmi2ExitInitializationMode")
-            reason = expected_valid(model_id, name, kind)
+            # no slot, used or not, takes NaN or an infinity (issue 20, D4)
+            reason = None if kind in ("nan", "+inf", "-inf") else expected_valid(model_id, name, kind)
+            try:
+                h.enter(**{name: value})
+                status = h.status("fmi2ExitInitializationMode")
+            except FMICallException:  # a parameter NaN or infinite is refused when set (issue 20, D4)
+                status = fmi2Error
+                if h.vars[name].causality != "parameter" or math.isfinite(value):
+                    problems.append(f"{name} = {value!r} ({kind}) refused at the set: {h.last_error()}")
             if status == fmi2Error:
                 refused += 1
                 text = h.last_error().split(": ", 1)[1]
