@@ -162,3 +162,14 @@ def test_darwin64_is_universal_with_a_signed_arm64_slice(binaries):
                                data[start + cs.data_offset:start + cs.data_offset + cs.data_size])
         for s in slices.values():
             assert s.header.file_type == lief.MachO.Header.FILE_TYPE.DYLIB
+
+
+@pytest.mark.platforms
+@pytest.mark.slow
+def test_darwin64_slices_carry_a_fixed_install_name(binaries):
+    """Issue 20: the install name (LC_ID_DYLIB) was the temporary path each slice was linked at,
+    different per build and per slice; it is @rpath/<Id>.dylib in both slices."""
+    for model_id in fmubuild.model_ids():
+        for s in _macho_slices(binaries[model_id, "darwin64"]):
+            ids = [c.name for c in s.commands if c.command == lief.MachO.LoadCommand.TYPE.ID_DYLIB]
+            assert ids == [f"@rpath/{model_id}.dylib"], (model_id, s.header.cpu_type, ids)

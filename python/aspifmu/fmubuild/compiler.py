@@ -37,18 +37,24 @@ class Compiler:
     env: tuple[tuple[str, str], ...] = ()
 
     def shared_library(self, c_files: list[Path], include_dirs: list[Path], out: Path, what: str,
-                       libraries: list[str] = ()) -> None:
+                       libraries: list[str] = (), install_name: str | None = None) -> None:
         """Compiles and links ``c_files`` into the shared library ``out``, with the
         FMU binaries' flags (only explicitly exported symbols are visible) and extra
         ``libraries`` (``["-ldl"]``...).
+
+        On macOS the library's install name (LC_ID_DYLIB) is ``@rpath/<install_name>``
+        (default: ``out``'s file name), not the path it was linked at: the linker would
+        otherwise record a temporary build path that differs per build and per slice.
 
         Raises
         ------
         RuntimeError
             With the command line and the compiler's output when it fails.
         """
-        self._run(cflags.SHARED_FLAGS[self.system], c_files, include_dirs, out,
-                  cflags.FMU_LINK_FLAGS[self.system] + list(libraries), what)
+        link = cflags.FMU_LINK_FLAGS[self.system] + list(libraries)
+        if self.system == "macos":
+            link.append(f"-Wl,-install_name,@rpath/{install_name or Path(out).name}")
+        self._run(cflags.SHARED_FLAGS[self.system], c_files, include_dirs, out, link, what)
 
     def executable(self, c_files: list[Path], include_dirs: list[Path], out: Path, what: str,
                    libraries: list[str] = ()) -> None:

@@ -52,7 +52,8 @@ class Platform:
             slices = []
             for i, cc in enumerate(compilers):
                 part = Path(tmp) / f"slice{i}{self.suffix}"
-                cc.shared_library(c_files, include_dirs, part, f"{what} ({self.zig_targets[i]})")
+                cc.shared_library(c_files, include_dirs, part, f"{what} ({self.zig_targets[i]})",
+                                  install_name=out.name)  # every slice named as the binary
                 slices.append(part)
             _lipo_create(slices, out, what)
 
