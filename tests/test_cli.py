@@ -255,12 +255,15 @@ def test_simulate_refuses_a_huge_result_naming_output_interval(fmu_dir, tmp_path
     assert "45000001 rows" in err and " GB" in err and "--allow-large-output" in err
     interval = float(err.split("--output-interval ")[1].split()[0])
     assert not out.exists()
-    # the interval it proposes thins the run to one row in 10 (here over 0.09 s)
+    # the interval it proposes thins the run to one row every k steps (here over 0.09 s);
+    # k follows from the row size, which grows with the FMUs' outputs
+    k = round(interval / 1e-6)
+    assert k >= 5
     short = ["simulate", "--step", "1e-6", "--stop-time", "0.09", "--fmu-dir", fmu_dir,
              "--out", str(out), "--output-interval", repr(interval)]
     assert main(short) == 0
-    assert "a row every 10 steps" in capsys.readouterr().out
-    assert len(read_csv(out)) == 9001
+    assert f"a row every {k} steps" in capsys.readouterr().out
+    assert len(read_csv(out)) == 90000 // k + 1
 
 
 def test_simulate_output_interval_thins_the_csv_to_the_full_runs_rows(fmu_dir, tmp_path):

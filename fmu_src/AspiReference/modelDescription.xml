@@ -19,6 +19,7 @@
       <File name="fmi2_glue_variables.c"/>
       <File name="hysteresis.c"/>
       <File name="inverse.c"/>
+      <File name="pi_baseline.c"/>
       <File name="ppc.c"/>
       <File name="sensor.c"/>
       <File name="model.c"/>
