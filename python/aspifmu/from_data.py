@@ -14,9 +14,11 @@ import numpy as np
 
 from . import _core
 from .csvio import Measurements, read_measurements, uniform_sample_time
-from .fitting import IdentificationReport, identify
+from .fitting import DEFAULT_P0_MIN, IdentificationReport, identify
+from .monotone import monotone_map
 from .operators import hysteresis
 from .paramfile import LIMIT_MARGIN, ActuatorParameters
+from .saturation import fit_R1
 from .structure import DEFAULT_N_PLAY, given_structure, structure_for_range
 from .verdict import HOLDOUT_FRACTION, THRESHOLD_PERCENT, eq87_error, family_mismatch, judge
 
@@ -168,6 +170,9 @@ def fit_actuator(data, r: Optional[Sequence[float]] = None,
     aspi, rep = identify(v, x, np.array(structure.r), np.array(structure.c), dt=dt,
                          monotone_to=hi / LIMIT_MARGIN if hi > 0.0 else None,
                          **({} if tau_bounds is None else {"tau_bounds": tau_bounds}))
+    aspi, rep, r1_fitted = fit_R1(aspi, rep, [d.v for d in fitted], [d.x for d in fitted], dt,
+                                  DEFAULT_P0_MIN, monotone_map(aspi.n_play, aspi.c, hi / LIMIT_MARGIN)
+                                  if rep.monotone_bound else None)
     scale = max(float(np.max(np.abs(d.x))) for d in records + held_given)
     validation_error = _validation_error(aspi, rep, dt, held, tail, scale)
     verdict, reasons = judge(validation_error, rep.model_error_percent, threshold,
@@ -176,7 +181,11 @@ def fit_actuator(data, r: Optional[Sequence[float]] = None,
                                              np.concatenate([d.x for d in records])),
                              quasi_static=dt is None)
     notes: List[str] = list(extra_warnings)
-    notes += [text for flag, text in _FLAG_WARNINGS.items() if getattr(rep, flag)]
+    notes += [text for flag, text in _FLAG_WARNINGS.items() if getattr(rep, flag)
+              and not (r1_fitted and flag == "saturation_active")]
+    if r1_fitted:
+        notes.append(f"the data saturate: R1 = {aspi.R1:.4g} um fitted, tau kept from the fit "
+                     "without saturation (aspifmu.saturation)")
     if rep.tau_identifiable is False:
         notes.append(tau_note(rep))
     fit = {"model_error_percent": rep.model_error_percent, "rms_error": rep.rms_error,
@@ -186,7 +195,7 @@ def fit_actuator(data, r: Optional[Sequence[float]] = None,
            "n_validation_samples": (len(held[0]) - tail if tail is not None
                                     else sum(len(d) for d in held)),
            "verdict_threshold_percent": threshold, "verdict": verdict,
-           "verdict_reasons": reasons, "warnings": notes}
+           "verdict_reasons": reasons, "R1_fitted": r1_fitted, "warnings": notes}
     if rep.tau is not None:
         fit["tau_identifiable"] = bool(rep.tau_identifiable)
     if rep.x0_records is not None:

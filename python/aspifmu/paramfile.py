@@ -39,7 +39,7 @@ _FIT_FIELDS = {"model_error_percent": float, "rms_error": float, "rms_error_perc
                "x0": (float, type(None)), "x0_records": list, "warnings": list,
                "validation_error_percent": float, "validation": str,
                "n_validation_samples": int, "verdict_threshold_percent": float,
-               "verdict": str, "verdict_reasons": list, "tau_identifiable": (bool, type(None))}
+               "verdict": str, "verdict_reasons": list, "R1_fitted": bool, "tau_identifiable": (bool, type(None))}
 _STRUCTURE_FIELDS = {"kind": str, "n_play": int, "n_shift": int, "rule": str,
                      "description": str}
 _FIELDS = ("format", "version", "aspi", "tau", "tau_interval", "sample_time", "structure",
