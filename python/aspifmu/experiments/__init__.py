@@ -19,6 +19,7 @@ from . import (
     closed_loop,
     comparison,
     compensation,
+    construction,
     identification,
     loops,
     pi_versus_aspi,
@@ -28,7 +29,7 @@ from . import (
 from .result import Claim, ExperimentResult, Figure, Kind, Run, Table
 
 __all__ = ["run_all", "EXPERIMENTS", "ASSUMPTIONS", "Claim", "ExperimentResult", "Figure",
-           "Kind", "Run", "Table", "identification", "pi_versus_aspi", "loops", "compensation",
+           "Kind", "Run", "Table", "identification", "pi_versus_aspi", "construction", "loops", "compensation",
            "closed_loop", "comparison", "baseline", "timescale_sweep", "time_scales"]
 
 # what this reproduction assumes where the paper is silent (stated at the top of the report)
@@ -48,7 +49,7 @@ ASSUMPTIONS = (
 )
 
 # the experiments after the identification, in report order (each takes identification=)
-EXPERIMENTS = (pi_versus_aspi, loops, compensation, closed_loop, time_scales, comparison,
+EXPERIMENTS = (pi_versus_aspi, construction, loops, compensation, closed_loop, time_scales, comparison,
                baseline, timescale_sweep)
 
 
