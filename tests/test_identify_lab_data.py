@@ -109,3 +109,14 @@ def test_nine_quasi_static_records_without_time_column(forc_files, tmp_path, cap
     assert main(args[:10] + ["--v-col", "Current", "--x-col", "Displacement",
                              "--out", str(tmp_path / "x.json")]) == 2
     assert "no time column" in capsys.readouterr().err
+
+
+def test_the_readme_walk_through_prints_what_identify_prints(tmp_path, monkeypatch, capsys):
+    """README.md's own-actuator walk-through shows the output of `aspifmu identify` on the
+    shipped data: re-run here, so that its numbers are the program's."""
+    readme = (DATA.parents[2] / "README.md").read_text(encoding="utf-8")
+    command = "$ aspifmu identify examples/data/nontwin.csv --out params.json\n"
+    shown = readme.split(command, 1)[1].split("\n$ ", 1)[0].splitlines()
+    monkeypatch.chdir(tmp_path)
+    assert main(["identify", str(DATA), "--out", "params.json"]) == 0
+    assert capsys.readouterr().out.splitlines() == shown

@@ -7,6 +7,8 @@ from typing import Dict
 import numpy as np
 
 from .. import _core, hysteresis, identify
+from ..csvio import Measurements
+from ..from_data import fit_actuator
 from ..params import AspiParameters
 from .timing import min_time
 
@@ -31,8 +33,9 @@ def _blas_threads() -> str:
 
 def bench_identification(prm: AspiParameters, sizes, repeat: int, p) -> Dict[str, float]:
     """identify() on each sample count of sizes, quasi-static and with dt (tau search),
-    on a first-order-lagged (tau = 0.1 s) response of the paper model; the targets
-    are printed next to the tau-search times."""
+    on a first-order-lagged (tau = 0.1 s) response of the paper model, and the whole fit
+    of ``aspifmu identify`` (fit_actuator: structure from the data, tau, the default
+    validation and the verdict); the targets are printed next to the times."""
     f: Dict[str, float] = {}
     p(f"Identification (aspifmu.identify, paper model, r and c given, data through tau = "
       f"0.1 s); minimum of {repeat} runs; identify runs BLAS on one thread (threadpoolctl); "
@@ -45,7 +48,12 @@ def bench_identification(prm: AspiParameters, sizes, repeat: int, p) -> Dict[str
         f[f"identify_quasi_static_{n}_s"] = min_time(lambda: identify(v, u, prm.r, prm.c), repeat)
         f[f"identify_with_dt_{n}_s"] = min_time(
             lambda: identify(v, x, prm.r, prm.c, dt=dt), repeat)
+        data = Measurements(time=np.arange(n) * dt, v=v, x=x, units={})
+        f[f"fit_with_validation_{n}_s"] = min_time(lambda: fit_actuator(data), repeat)
         target = {100_000: " (target < 200 ms)", 1_000_000: " (target < 2000 ms)"}.get(n, "")
+        whole = {1_000_000: " (target < 4000 ms)"}.get(n, "")
         p(f"  {n:>9d} samples: quasi-static {f[f'identify_quasi_static_{n}_s'] * 1e3:9.1f} ms, "
-          f"with dt (tau search) {f[f'identify_with_dt_{n}_s'] * 1e3:9.1f} ms{target}")
+          f"with dt (tau search) {f[f'identify_with_dt_{n}_s'] * 1e3:9.1f} ms{target}; "
+          f"as aspifmu identify fits (structure from the data, tau, the default "
+          f"validation and verdict) {f[f'fit_with_validation_{n}_s'] * 1e3:9.1f} ms{whole}")
     return f
