@@ -121,3 +121,14 @@ def test_a_verdict_other_than_the_two_is_refused():
     data["fit"]["verdict"] = "fine"
     with pytest.raises(ValueError, match="fit.verdict = 'fine'"):
         ActuatorParameters.from_dict(data)
+
+
+def test_family_mismatch_names_a_dead_zone_then_saturation_only():
+    from aspifmu.verdict import family_mismatch
+    v = np.linspace(0.0, 3.0, 3001)
+    s_curve = 30.0 / (1.0 + np.exp(-6.0 * (v - 1.5)))        # flat, steep, flat
+    assert family_mismatch(v, s_curve) is not None
+    assert family_mismatch(v - 0.03, s_curve) is not None     # a little noise below 0
+    assert family_mismatch(v, 10.0 * v) is None               # a straight line
+    assert family_mismatch(v, 30.0 * (1.0 - np.exp(-2.0 * v))) is None   # no dead zone
+    assert family_mismatch(v - 1.5, s_curve) is None          # both signs

@@ -64,11 +64,14 @@ def eq87_error(x: np.ndarray, x_model: np.ndarray, scale: float,
 
 def family_mismatch(v: np.ndarray, x: np.ndarray) -> Optional[str]:
     """A sentence when the data have a shape the ASPI family cannot follow: a dead zone
-    and then a saturation on currents of one sign (docs/parameter-file.md), told by the
+    and then a saturation on currents of one sign (crossing zero by at most 2 % of their
+    span; docs/parameter-file.md), told by the
     median displacement over ten bins of the current rising by less than a quarter of
     its largest rise in both the first and the last bin; None otherwise."""
     lo, hi = float(np.min(v)), float(np.max(v))
-    if lo < 0.0 < hi or hi - lo <= 0.0:
+    # one sign: a current that crosses zero by no more than 2 % of its span (noise)
+    slack = 0.02 * (hi - lo)
+    if hi - lo <= 0.0 or (lo < -slack and hi > slack):
         return None
     edges = np.linspace(lo, hi, 11)
     idx = np.clip(np.digitize(v, edges) - 1, 0, 9)
