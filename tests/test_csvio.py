@@ -158,3 +158,10 @@ def test_quasi_static_data_need_no_time_column(tmp_path):
     with pytest.raises(ValueError, match="no column 'Time'"):
         read_measurements(path, time_col="Time", v_col="Current", x_col="Displacement",
                           require_time=False)
+
+
+def test_a_delimiter_ending_each_line_is_read(tmp_path):
+    path = _write(tmp_path, "Current [A];Displacement [um];\n0,5;1,25;\n1;2;\n")
+    data = read_measurements(path, v_col="Current", x_col="Displacement", require_time=False)
+    np.testing.assert_allclose(data.v, [0.5, 1.0])
+    np.testing.assert_allclose(data.x, [1.25, 2.0])

@@ -120,6 +120,14 @@ def _check_scale(column: str, values: np.ndarray, unit_given: bool, path) -> Non
     raise ValueError(message)
 
 
+def _trimmed(fields):
+    """The fields without empty ones at the end (a delimiter ending each line, as some
+    lab software writes)."""
+    while fields and not fields[-1].strip():
+        fields = fields[:-1]
+    return fields
+
+
 def _matches(wanted: str, raw: str) -> bool:
     """Whether the header column ``raw`` is the one named ``wanted``: the same name in any
     case, and the same unit when ``wanted`` gives one."""
@@ -161,7 +169,7 @@ def read_measurements(path: "str | os.PathLike", *, time_col: Optional[str] = No
     if not lines or not lines[0].strip():
         raise ValueError(f"{path}: empty file; expected a header row naming time, v, x")
     delim = _sniff(lines[0])
-    header = next(csv.reader([lines[0]], delimiter=delim))
+    header = _trimmed(next(csv.reader([lines[0]], delimiter=delim)))
     wanted = {"time": time_col or "time", "v": v_col or "v", "x": x_col or "x"}
     columns = _locate(header, wanted, path)
     optional = () if require_time or time_col is not None else ("time",)
@@ -181,7 +189,7 @@ def read_measurements(path: "str | os.PathLike", *, time_col: Optional[str] = No
     for k, line in enumerate(lines[1:], start=2):
         if not line.strip():
             continue
-        fields = next(csv.reader([line], delimiter=delim))
+        fields = _trimmed(next(csv.reader([line], delimiter=delim)))
         if len(fields) != len(header):
             raise ValueError(f"{path}: line {k}: {len(fields)} fields, the header has "
                              f"{len(header)}")
