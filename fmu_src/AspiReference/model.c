@@ -102,9 +102,12 @@ static int check_parameters(const ReferenceData *d, char *msg, size_t msg_size)
     if (d->nSteps < 0 || d->nSteps > N_STEPS)
         return model_error(msg, msg_size, "nSteps = %d: must be 0 to %d", d->nSteps, N_STEPS);
     for (i = 0; i < d->nSteps; i++) {
-        if (!isfinite(d->stepTime[i]) || (i > 0 && !(d->stepTime[i] > d->stepTime[i - 1])))
-            return model_error(msg, msg_size, "stepTime[%d] = %g: must be finite and later than the step before",
-                               i + 1, d->stepTime[i]);
+        if (!isfinite(d->stepTime[i]))
+            return model_error(msg, msg_size, "stepTime[%d] = %g: must be finite", i + 1, d->stepTime[i]);
+        if (i > 0 && !(d->stepTime[i] > d->stepTime[i - 1])) /* either one may be the wrong one */
+            return model_error(msg, msg_size, "stepTime[%d] = %g: must be later than stepTime[%d] = %g (the "
+                               "times in use, 1..nSteps = %d, increase)", i + 1, d->stepTime[i], i,
+                               d->stepTime[i - 1], d->nSteps);
         if (!(fabs(d->stepLevel[i]) <= REFERENCE_LIMIT))
             return model_error(msg, msg_size, "stepLevel[%d] = %g: must be finite and within +-%g", i + 1,
                                d->stepLevel[i], REFERENCE_LIMIT);

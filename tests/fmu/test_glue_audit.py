@@ -141,3 +141,11 @@ def test_strict_audit_of_random_calls(tmp_path):
     for model_id, counts in out.items():
         assert counts["exit"] == 0 and counts["violations"] == 0, (model_id, counts)
         assert counts["calls"] >= 40000 and counts["own_blobs_ok"] > 100, (model_id, counts)
+
+
+def test_unsorted_step_times_name_both_neighbours(fmus):
+    """Found by the strict audit: stepTime[5] = 1e300 was refused as "stepTime[6] = 6" only."""
+    h = Host(fmus[REF]).enter(kind=2, nSteps=8, **{"stepTime[5]": 1e300})
+    assert h.status("fmi2ExitInitializationMode") == fmi2Error
+    assert "stepTime[6] = 6: must be later than stepTime[5] = 1e+300" in h.last_error(), h.last_error()
+    h.free()
