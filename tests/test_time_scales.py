@@ -43,3 +43,12 @@ def test_reference_steps_run(result):
     # each jump is one re-initialisation, counted at the jump
     jumps = np.flatnonzero(np.diff(res["controller.funnelResets"]) > 0)
     assert np.allclose(res["time"][jumps] // 5.0 * 5.0, [5.0, 10.0, 15.0, 20.0])
+
+
+def test_the_steps_runs_funnel_exits_say_they_are_intended(fmus):
+    """Issue 20: `reproduce` printed "funnel left at t = 5 ... and 3 more" without saying that it
+    came from the reference-steps run, whose jumps are meant to leave the funnel."""
+    from aspifmu import presets
+    with pytest.warns(RuntimeWarning, match=r"time_scales experiment, reference steps at t = 5, 10, 15, 20 s "
+                                            r"\(a funnel exit at each jump is intended"):
+        time_scales._preset_run(fmus, presets.load("paper"), reference=time_scales.STEPS, x0=0.0, stop=6.0)

@@ -17,6 +17,7 @@ controller documents (docs/timescale.md), not to a figure of the paper:
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -49,9 +50,17 @@ def _preset_run(fmus, preset, reference=None, x0=None, stop=None, progress=None)
     ctrl = {**preset.controller, "x": preset.plant.get("x0", 0.0)}
     if x0 is not None:
         plant["x0"], ctrl["x"] = x0, x0
-    return run_loop(fmus, ctrl, plant, reference or preset.reference,
-                    stop or preset.stop_time, preset.step, algorithm=preset.algorithm,
-                    progress=progress)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        out = run_loop(fmus, ctrl, plant, reference or preset.reference,
+                       stop or preset.stop_time, preset.step, algorithm=preset.algorithm,
+                       progress=progress)
+    for w in caught:  # passed on, saying where they come from (a steps run exits at its jumps)
+        where = (f"{NAME} experiment, reference steps at t = {', '.join(f'{t:g}' for t in reference.times)} s "
+                 "(a funnel exit at each jump is intended; the report counts them)" if reference is not None
+                 else f"{NAME} experiment, preset {preset.name!r}")
+        warnings.warn(f"{where}: {w.message}", w.category, stacklevel=2)
+    return out
 
 
 def _resets(res):
