@@ -104,3 +104,17 @@ def test_cli_writes_the_archive(fmus, tmp_path, capsys):
     assert ssp_experiment(out) == (0.0, fast.stop_time, fast.step)
     assert main(["ssp", "--preset", "nonsense", "--out", str(out)]) == 2
     assert "nonsense" in capsys.readouterr().err
+
+
+def test_default_experiment_carries_omsimulators_result_settings(paper_ssp):
+    """Without oms:SimulationInformation in DefaultExperiment OMSimulator warns "Wrong/deprecated
+    content" (issue 20); the archive still validates (test above)."""
+    with zipfile.ZipFile(paper_ssp) as zf:
+        root = etree.fromstring(zf.read("SystemStructure.ssd"))
+    ns = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
+          "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
+          "oms": "https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd"}
+    info = root.find("ssd:DefaultExperiment/ssd:Annotations/ssc:Annotation[@type='org.openmodelica']/"
+                     "oms:Annotations/oms:SimulationInformation", ns)
+    assert info is not None and info.get("resultFile") == "closed_loop_res.mat"
+    assert root.find("ssd:DefaultExperiment", ns).get("stopTime") == "45.0"

@@ -10,7 +10,8 @@
   inputs and outputs as connectors, the four connections, and the experiment: start and
   stop time in ``DefaultExperiment`` and the communication step in the annotation
   OMSimulator reads (``oms:FixedStepMaster stepSize``), since SSP 1.0's DefaultExperiment
-  has no step size.
+  has no step size; DefaultExperiment carries OMSimulator's result settings
+  (``oms:SimulationInformation resultFile=...``), without which it warns of deprecated content.
 * ``resources/<component>.ssv``: the preset's start values of each component as a
   parameter set, bound to the component (``ParameterBinding source=...``). The
   controller's inputs start at the values they are connected to at t = 0 (``x`` at the
@@ -140,7 +141,16 @@ def _ssd(name: str, descriptions: dict, stop_time: float, step: float) -> str:
               "      </ssc:Annotation>",
               "    </ssd:Annotations>",
               "  </ssd:System>",
-              f'  <ssd:DefaultExperiment startTime="0.0" stopTime="{float(stop_time)!r}"/>',
+              f'  <ssd:DefaultExperiment startTime="0.0" stopTime="{float(stop_time)!r}">',
+              # OMSimulator warns of "wrong/deprecated content" without its result settings here
+              # (SSP 1.0 allows any tool's annotation in DefaultExperiment)
+              "    <ssd:Annotations>",
+              '      <ssc:Annotation type="org.openmodelica">',
+              f'        <oms:Annotations><oms:SimulationInformation resultFile={q(name + "_res.mat")} '
+              'loggingInterval="0.0" bufferSize="10" signalFilter=".*"/></oms:Annotations>',
+              "      </ssc:Annotation>",
+              "    </ssd:Annotations>",
+              "  </ssd:DefaultExperiment>",
               "</ssd:SystemStructureDescription>"]
     return "\n".join(lines) + "\n"
 
