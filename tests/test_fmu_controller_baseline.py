@@ -147,7 +147,7 @@ def test_funnel_is_monitored_not_acted_on(fmus):
 
 @pytest.mark.parametrize("start,words", [({"mode": 3}, "mode = 3"),
                                          ({"mode": 2, "piSpeed": 0.5}, "piSpeed = 0.5"),
-                                         ({"mode": 2, "piSpeed": math.inf}, "piSpeed = inf")])
+                                         ({"mode": 2, "piSpeed": 1e7}, "piSpeed = 1e+07")])
 def test_bad_mode_or_speed_is_refused(fmus, start, words):
     ctrl = Host(fmus[CTRL], name=CTRL)
     try:
