@@ -47,3 +47,17 @@ def test_R1_with_dynamics(excitation):
     assert params.fit["R1_fitted"] and params.aspi.R1 == pytest.approx(R1, rel=0.1)
     assert params.tau == pytest.approx(0.05, rel=0.1)
     assert params.fit["validation_error_percent"] < 1.0
+
+
+def test_R1_and_the_monotone_bound_together():
+    """Driven to 8 A the fit without saturation folds back at 5.1 A inside the data; with
+    g1 held at the bound R1 is still found, and the controller's range covers the data."""
+    t = np.arange(0.0, 10.0, DT)
+    v = 8.0 * np.exp(-0.2 * t) * np.sin(2 * np.pi * t)
+    prm = paper_parameters().replace(R1=R1)
+    params, rep = fit_actuator(Measurements(time=t, v=v, x=hysteresis(prm, v), units={}),
+                               r=prm.r, c=prm.c, quasi_static=True)
+    assert rep.monotone_bound and params.fit["R1_fitted"]
+    assert params.aspi.R1 == pytest.approx(R1, rel=0.01)
+    assert params.current_limits() == pytest.approx((v.min(), v.max()), rel=1e-9)
+    assert rep.model_error_percent < 0.5

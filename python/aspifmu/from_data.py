@@ -15,7 +15,6 @@ import numpy as np
 from . import _core
 from .csvio import Measurements, read_measurements, uniform_sample_time
 from .fitting import DEFAULT_P0_MIN, IdentificationReport, identify
-from .monotone import monotone_map
 from .operators import hysteresis
 from .paramfile import LIMIT_MARGIN, ActuatorParameters
 from .saturation import fit_R1
@@ -171,8 +170,7 @@ def fit_actuator(data, r: Optional[Sequence[float]] = None,
                          monotone_to=hi / LIMIT_MARGIN if hi > 0.0 else None,
                          **({} if tau_bounds is None else {"tau_bounds": tau_bounds}))
     aspi, rep, r1_fitted = fit_R1(aspi, rep, [d.v for d in fitted], [d.x for d in fitted], dt,
-                                  DEFAULT_P0_MIN, monotone_map(aspi.n_play, aspi.c, hi / LIMIT_MARGIN)
-                                  if rep.monotone_bound else None)
+                                  DEFAULT_P0_MIN, hi / LIMIT_MARGIN if hi > 0.0 else None)
     scale = max(float(np.max(np.abs(d.x))) for d in records + held_given)
     validation_error = _validation_error(aspi, rep, dt, held, tail, scale)
     verdict, reasons = judge(validation_error, rep.model_error_percent, threshold,

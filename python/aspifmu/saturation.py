@@ -30,6 +30,8 @@ from threadpoolctl import threadpool_limits
 
 from . import _core
 from .fitting import IdentificationReport, _nnls_work
+from .monotone import monotone_map
+from .paramfile import monotone_limit
 from .params import AspiParameters
 from .records import MultiFit
 from .tau_search import DynamicFit
@@ -129,16 +131,18 @@ def _weights_of(aspi: AspiParameters) -> np.ndarray:
 
 def fit_R1(aspi: AspiParameters, report: IdentificationReport, vs: Sequence[np.ndarray],
            xs: Sequence[np.ndarray], dt: Optional[float], p0_min: float,
-           T: Optional[np.ndarray] = None) -> Tuple[AspiParameters, IdentificationReport, bool]:
+           monotone_to: Optional[float] = None) -> Tuple[AspiParameters, IdentificationReport, bool]:
     """The module docstring's search from the fit (aspi, report) of the records (vs, xs)
-    without saturation; T: the monotone map the fit was made with (aspifmu.monotone), or
-    None. Returns (aspi, report, whether R1 was fitted): unchanged when the data do not
-    saturate. BLAS on one thread, as in identify."""
+    without saturation; monotone_to: the current the model must stay monotone up to
+    (aspifmu.monotone; g1 held at its bound when the fit was, or when the fit with R1
+    would break it). Returns (aspi, report, whether R1 was fitted): unchanged when the
+    data do not saturate. BLAS on one thread, as in identify."""
+    T = monotone_map(aspi.n_play, aspi.c, monotone_to) if report.monotone_bound else None
     with threadpool_limits(limits=1, user_api="blas"):
-        return _fit_R1(aspi, report, vs, xs, dt, p0_min, T)
+        return _fit_R1(aspi, report, vs, xs, dt, p0_min, T, monotone_to)
 
 
-def _fit_R1(aspi, report, vs, xs, dt, p0_min, T):
+def _fit_R1(aspi, report, vs, xs, dt, p0_min, T, monotone_to):
     """fit_R1 on one BLAS thread."""
     total = sum(v.size for v in vs)
     d = max(1, int(math.ceil(total / SEARCH_SAMPLES)))
@@ -170,11 +174,21 @@ def _fit_R1(aspi, report, vs, xs, dt, p0_min, T):
         return aspi, report, False
     R1 = float(math.exp(log_R1))
     full = _Problem(aspi, vs, xs, dt, report.tau, x0s, p0_min, T, 1)
-    lam, x0_hat, _cost = full.solve(R1, lam0)
-    n_p, n_q = 1 + aspi.n_play, aspi.n_shift
-    fitted = aspi.replace(p0=float(lam[0]), p=lam[1:n_p], q=lam[n_p:n_p + n_q],
-                          g1=float(lam[-2]), g2=float(lam[-1]), R1=R1)
+    fitted, x0_hat = _final(aspi, full, R1, lam0)
+    if T is None and monotone_to is not None and monotone_limit(fitted) < monotone_to:
+        full = _Problem(aspi, vs, xs, dt, report.tau, x0s, p0_min,
+                        monotone_map(aspi.n_play, aspi.c, monotone_to), 1)
+        fitted, x0_hat = _final(aspi, full, R1, lam0)
+        report = replace(report, monotone_bound=True)
     return fitted, _report(report, full, fitted, x0_hat, p0_min), True
+
+
+def _final(aspi: AspiParameters, problem: _Problem, R1: float, lam0):
+    """The model with R1 and its weights solved on ``problem``, and each record's x0."""
+    lam, x0_hat, _cost = problem.solve(R1, lam0)
+    n_p, n_q = 1 + aspi.n_play, aspi.n_shift
+    return aspi.replace(p0=float(lam[0]), p=lam[1:n_p], q=lam[n_p:n_p + n_q],
+                        g1=float(lam[-2]), g2=float(lam[-1]), R1=R1), x0_hat
 
 
 def _report(report, problem: _Problem, aspi: AspiParameters, x0s, p0_min) -> IdentificationReport:
