@@ -110,8 +110,16 @@ def readme_timing_text(whole, ratio, misses, steps, load):
             "[docs/realtime.md](docs/realtime.md)).\n")
 
 
+def baseline_comparison(fmus):
+    """README.md: the adaptive loop (mode 1) against the baseline (mode 2), the table and the
+    verdicts of the report's baseline experiment."""
+    from aspifmu.experiments import baseline
+    result = baseline.run(fmus)
+    return baseline.readme_table(result) + "\n\n" + "\n".join("- " + n for n in result.notes) + "\n"
+
+
 BLOCKS = {"simulink_table": simulink_table, "openmodelica_expect": openmodelica_expect,
-          "readme_timing": readme_timing}
+          "readme_timing": readme_timing, "baseline_comparison": baseline_comparison}
 # a timing block's figures, as readme_timing_text writes them
 TIMINGS = {"readme_timing": re.compile(r"load average ([\d.]+),.*?ran in ([\d.e+-]+) s, about [\d.e+-]+ times "
                                        r"faster than real time(?:, with the stepping loop within ([\d.e+-]+) times)?"
