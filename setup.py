@@ -27,7 +27,7 @@ FMU_SRC = "fmu_src"
 FMU_DATA = ["LICENSE", os.path.join("docs", "model.md")]  # shipped as aspifmu/_data/<name>
 CORE_DIR = os.path.join(FMU_SRC, "sources")
 CORE_SOURCES = [os.path.join(CORE_DIR, name + ".c")
-                for name in ("aspi_params", "hysteresis", "inverse", "dynamics")]
+                for name in ("aspi_params", "hysteresis", "inverse", "dynamics", "chatter")]
 
 # The flags are written once, in aspifmu/fmubuild/cflags.py (plain data), for the FMUs and
 # this core alike, per compiler family; it is loaded by path because the package is not
@@ -121,7 +121,7 @@ extensions = [
         define_macros=[("NPY_NO_DEPRECATED_API", "NPY_1_7_API_VERSION")],
         depends=CORE_SOURCES + ["python/aspifmu/_filters.pxi"]
         + [os.path.join(CORE_DIR, h + ".h")
-           for h in ("aspi_params", "hysteresis", "inverse", "dynamics")],
+           for h in ("aspi_params", "hysteresis", "inverse", "dynamics", "chatter")],
     ),
     # the co-simulation master's compiled stepping loop (calls FMU binaries by address)
     Extension(

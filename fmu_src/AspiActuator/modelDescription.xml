@@ -12,6 +12,7 @@
     canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false">
     <SourceFiles>
       <File name="aspi_params.c"/>
+      <File name="chatter.c"/>
       <File name="dynamics.c"/>
       <File name="fmi2_glue_cosim.c"/>
       <File name="fmi2_glue_instance.c"/>

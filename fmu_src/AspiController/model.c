@@ -15,6 +15,7 @@
  * the same values when the inputs are unchanged). */
 #include <float.h>
 #include <math.h>
+#include <stdarg.h>
 #include <stddef.h>
 #include <stdio.h>
 #include <string.h>
@@ -22,6 +23,7 @@
 #include "aspi_defaults.h"
 #include "aspi_params.h"
 #include "aspi_variables.h"
+#include "chatter.h"
 #include "hysteresis.h"
 #include "inverse.h"
 #include "model.h"
@@ -41,6 +43,7 @@ typedef struct {
     double v, ud, e, rho, funnelLow, funnelUp, z1, zetaHat, aHat, DHat, inverseResidual;
     double zetaCap;     /* upper bound of zetaHat at this step */
     double stepLimit, stepLimitDelayed;
+    double chatter, dvRms; /* the chatter monitor's outputs (chatter.h) */
     int inFunnel;
     int saturated;
     int funnelResets;
@@ -50,8 +53,12 @@ typedef struct {
     AspiMemory mem;     /* memory of Pi^ at the last committed v */
     PpcState st;
     PiState pi;         /* mode 2: the integral and the gains in effect (zero otherwise) */
+    ChatterMonitor mon; /* of the command v, one value per step */
     double t0;          /* start time: rho is a function of t - t0 */
 } ControllerData;
+
+/* Relative difference below which a step size is the one already checked. */
+#define ASPI_STEP_SAME 1e-6
 
 #define MODEL_DATA ControllerData
 /* fixed for the run: computed at initialisation from the parameters */
@@ -96,6 +103,11 @@ static const ModelVariable variables[] = {
         "mode 2: proportional gain in effect at this step (pole placement, pi_baseline.h; 0 otherwise)"),
     REAL_OUTPUT("piKi", pi.gains.ki, 42, "1/s",
         "mode 2: integral gain in effect at this step (0 otherwise)"),
+    REAL_OUTPUT("chatter", chatter, 50, "",
+        "share of the command's step-to-step motion dv that is a period-2 oscillation of the sampled "
+        "loop, not tracking or sensor noise (0..1; exponentially weighted over 512 steps; warning at 0.3)"),
+    REAL_OUTPUT("dvRms", dvRms, 51, "A",
+        "rms of the command's increment dv = v_k - v_k-1 per step, over the same 512 steps"),
     BOOLEAN_OUTPUT("inFunnel", inFunnel, 0, 1.0,
                    "false at a sample at which the error had reached or left the funnel (modes 1 "
                    "and 2: the funnel was then re-initialised; in mode 2 it is only monitored)"),
@@ -149,6 +161,7 @@ static void reset(void *data)
     aspi_memory_reset(&d->mem);
     ppc_reset(&d->ppc, &d->st);
     memset(&d->pi, 0, sizeof d->pi);
+    chatter_reset(&d->mon);
     d->t0 = 0.0;
 }
 
@@ -167,17 +180,32 @@ static int check_inputs(const ControllerData *d, char *msg, size_t msg_size)
 }
 
 /* Appends one warning to msg ("; " between warnings). */
-static void note(char *msg, size_t msg_size, const char *fmt, double a, double b, double c,
-                 double e)
+static void note(char *msg, size_t msg_size, const char *fmt, ...)
 {
     size_t used = strlen(msg);
+    va_list args;
     if (used + 3 >= msg_size)
         return;
     if (used) {
         strcpy(msg + used, "; ");
         used += 2;
     }
-    snprintf(msg + used, msg_size - used, fmt, a, b, c, e);
+    va_start(args, fmt);
+    vsnprintf(msg + used, msg_size - used, fmt, args);
+    va_end(args);
+}
+
+/* Takes the step's command into the chatter monitor and warns when an episode begins. */
+static void monitor(ControllerData *d, double t, double h, char *msg, size_t msg_size)
+{
+    int begins = chatter_update(&d->mon, d->v, d->eff.vMax - d->eff.vMin, &d->chatter);
+    d->dvRms = chatter_dv_rms(&d->mon);
+    if (begins)
+        note(msg, msg_size, "chatter: at t = %g the current v oscillates from step to step "
+             "(chatter %.2f >= %g, rms dv %.3g A per step); likely causes: the step h = %g s is too "
+             "large for the actuator's time constant, or tauModel = %g s overestimates it (the true "
+             "tau is smaller); use a smaller step or set tauModel to the actuator's tau "
+             "(docs/model.md 8.7)", t, d->chatter, CHATTER_ON, d->dvRms, h, d->ppc.tauModel);
 }
 
 /* The law at sample t for the step h: fills the outputs; commits the inverse's memory,
@@ -250,6 +278,7 @@ static void sample(ControllerData *d, double t, double h, int advance, char *msg
             ppc_adapt(&d->eff, &d->st, &smp, h, cut);
         else if (d->mode == 2)
             pi_integrate(&d->pi, smp.e1, h, inv.status == ASPI_INV_BELOW ? -1 : (cut ? 1 : 0));
+        monitor(d, t, h, msg, msg_size);
     }
     d->saturated = advance ? d->st.saturated : cut;
     d->funnelResets = d->st.funnelResets;
@@ -292,6 +321,8 @@ static int initialize(void *data, double t0, char *msg, size_t msg_size)
     aspi_memory_reset(&d->mem);
     ppc_reset(&d->eff, &d->st);
     memset(&d->pi, 0, sizeof d->pi);
+    chatter_reset(&d->mon);
+    d->chatter = d->dvRms = 0.0;
     d->t0 = t0;
     msg[0] = '\0';
     sample(d, t0, 0.0, 0, msg, msg_size);
@@ -314,16 +345,30 @@ static int outputs_of_the_state(const ControllerData *d, double t, char *msg, si
         return model_error(msg, msg_size, "rho: the performance function starts at rho0 = %g at %g although "
                            "funnelResets = 0 (never re-initialised: rho0 = %g at 0)", d->st.rho0, d->st.tReset,
                            p->rho0);
-    if (d->st.stepChecked && d->mode == 1 && !d->inFunnel && d->st.funnelResets == 0)
+    if (d->st.hChecked > 0.0 && d->mode == 1 && !d->inFunnel && d->st.funnelResets == 0)
         return model_error(msg, msg_size, "inFunnel = 0: in mode 1 a funnel exit re-initialises the funnel, "
                            "but funnelResets = 0");
-    if (d->st.stepChecked && d->v != d->mem.v)
+    if (d->st.hChecked > 0.0 && d->v != d->mem.v)
         return model_error(msg, msg_size, "v = %.17g is not the command the inverse committed last (%.17g)",
                            d->v, d->mem.v);
     return MODEL_OK;
 }
 
-/* The invariants C1-C8 of docs/fmu-state.md. */
+/* C9 of docs/fmu-state.md: the chatter monitor and its outputs (checked after C8, which
+ * holds v to the inverse's last command). */
+static int monitor_of_the_state(const ControllerData *d, char *msg, size_t msg_size)
+{
+    const PpcParams *p = &d->eff;
+    if (chatter_check(&d->mon, p->vMin, p->vMax, msg, msg_size) != 0)
+        return MODEL_ERROR;
+    if ((d->mon.samples > 0 && d->mon.vLast != d->v) ||
+        d->chatter != chatter_value(&d->mon, p->vMax - p->vMin) || d->dvRms != chatter_dv_rms(&d->mon))
+        return model_error(msg, msg_size, "chatter = %g, dvRms = %g: not those of the monitor's state "
+                           "and the command v = %g", d->chatter, d->dvRms, d->v);
+    return MODEL_OK;
+}
+
+/* The invariants C1-C9 of docs/fmu-state.md. */
 static int validate_state(const void *data, double t0, double t, char *msg, size_t msg_size)
 {
     const ControllerData *d = (const ControllerData *)data;
@@ -375,20 +420,25 @@ static int validate_state(const void *data, double t0, double t, char *msg, size
     if (d->inverseEvaluations < 0 || d->inverseEvaluations > ASPI_INVERSE_MAX_ITER)
         return model_error(msg, msg_size, "inverseEvaluations = %d: outside 0..%d", d->inverseEvaluations,
                            ASPI_INVERSE_MAX_ITER);
-    return outputs_of_the_state(d, t, msg, msg_size);
+    if (outputs_of_the_state(d, t, msg, msg_size) != MODEL_OK)
+        return MODEL_ERROR;
+    return monitor_of_the_state(d, msg, msg_size);
 }
 
 static int do_step(void *data, double t, double h, char *msg, size_t msg_size)
 {
     ControllerData *d = (ControllerData *)data;
     msg[0] = '\0';
-    if (!d->st.stepChecked) {
-        d->st.stepChecked = 1;
+    /* FMI 2.0 lets a master change the step: each new size is checked once (a size within
+     * ASPI_STEP_SAME of the last one checked is the same, so that rounding in a master's
+     * t_k+1 - t_k does not count as a change) */
+    if (!(fabs(h - d->st.hChecked) <= ASPI_STEP_SAME * h)) {
+        d->st.hChecked = h;
         if (d->mode == 1 && h > d->stepLimit)
-            note(msg, msg_size, "tauModel = %g s: the step h = %g s exceeds the sampled loop's "
-                 "limit %g s (%g s with one sample of delay); reduce the step or set tauModel to "
-                 "the actuator's time constant (docs/timescale.md)",
-                 d->ppc.tauModel, h, d->stepLimit, d->stepLimitDelayed);
+            note(msg, msg_size, "tauModel = %g s: at t = %g the step h = %g s exceeds the step limit "
+                 "%g s of the sampled loop (%g s with one sample of delay); reduce the step or set "
+                 "tauModel to the actuator's time constant (docs/timescale.md)",
+                 d->ppc.tauModel, t, h, d->stepLimit, d->stepLimitDelayed);
     }
     sample(d, t, h, 1, msg, msg_size);
     return msg[0] ? MODEL_WARNING : MODEL_OK;
@@ -401,7 +451,7 @@ static const ModelInterface model = {
                    "(ASPI) hysteresis model with a prescribed performance adaptive controller "
                    "(Li, Su, Chen 2014)",
     .data_size = sizeof(ControllerData),
-    .state_version = 3,
+    .state_version = 4,
     MODEL_TABLE(variables),
     .default_step = ASPI_DEFAULT_STEP,
     .default_stop = 45.0,

@@ -113,9 +113,10 @@ int ppc_state_check(const PpcParams *prm, const PpcState *st, char *msg, size_t 
         FAIL("saturated: time of the last cut %g must be finite and >= 0", st->lastCut);
     if (st->saturations < 0)
         FAIL("saturated: episode count %d must be >= 0", st->saturations);
-    if ((st->saturated != 0 && st->saturated != 1) || (st->stepChecked != 0 && st->stepChecked != 1))
-        FAIL("saturated = %d: internal flags must be 0 or 1 (step checked %d)", st->saturated,
-             st->stepChecked);
+    if (st->saturated != 0 && st->saturated != 1)
+        FAIL("saturated = %d: the internal flag must be 0 or 1", st->saturated);
+    if (!(st->hChecked >= 0.0 && isfinite(st->hChecked)))
+        FAIL("stepLimit: the step size last checked %g must be finite and >= 0", st->hChecked);
     if (msg && msg_size)
         msg[0] = '\0';
     return 0;
@@ -191,7 +192,7 @@ void ppc_reset(const PpcParams *prm, PpcState *st)
     st->lastCut = 0.0;
     st->saturated = 0;
     st->saturations = 0;
-    st->stepChecked = 0;
+    st->hChecked = 0.0;
 }
 
 /* Finite and within [-ASPI_PPC_LIMIT, ASPI_PPC_LIMIT]; NaN (only from absurd but finite

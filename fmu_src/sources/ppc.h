@@ -79,7 +79,7 @@ typedef struct {
     double lastCut;              /* time of the last sample cut at vMin or vMax */
     int saturated;               /* 1 while a saturation episode lasts */
     int saturations;             /* saturation episodes begun */
-    int stepChecked;             /* 1 once the first step's h has been checked */
+    double hChecked;             /* the step size last checked against the limits (0: none) */
 } PpcState;
 
 /* The law evaluated at one sample; ppc_evaluate fills it, ppc_adapt consumes it. */

@@ -75,6 +75,18 @@ cdef extern from "dynamics.h":
     void first_order_filter(double h, double tau, double x0, const double *u, double *y,
                             long n) nogil
 
+cdef extern from "chatter.h":
+    enum:
+        CHATTER_WINDOW
+    double CHATTER_ON
+    ctypedef struct ChatterMonitor:
+        int chattering
+        int episodes
+    void chatter_reset(ChatterMonitor *m) nogil
+    int chatter_update(ChatterMonitor *m, double v, double range, double *value) nogil
+    double chatter_value(const ChatterMonitor *m, double range) nogil
+    double chatter_dv_rms(const ChatterMonitor *m) nogil
+
 MAX_PLAY = ASPI_MAX_PLAY
 MAX_SHIFT = ASPI_MAX_SHIFT
 INVERSE_MAX_ITER = ASPI_INVERSE_MAX_ITER
@@ -301,6 +313,33 @@ def pi_inverse(AspiParamsStruct params):
     return (p0_inv,
             np.array([p_inv[i] for i in range(n)], dtype=np.float64),
             np.array([r_inv[i] for i in range(n)], dtype=np.float64))
+
+
+def chatter_series(v, double v_min, double v_max):
+    """The controller's chatter monitor (chatter.h) run over a command sequence v (A, one
+    value per step, within [v_min, v_max]). Returns (chatter, dv_rms, begins): the measure and
+    the rms of dv per step after each command, and whether an episode began there."""
+    cdef cnp.ndarray[cnp.float64_t, ndim=1] vv = np.ascontiguousarray(v, dtype=np.float64)
+    cdef Py_ssize_t n = vv.shape[0], k
+    cdef double span = v_max - v_min
+    if not span > 0:
+        raise ValueError(f"v_max = {v_max}: must be > v_min = {v_min}")
+    if n and not (np.min(vv) >= v_min and np.max(vv) <= v_max):
+        raise ValueError(f"v: the commands must lie in [v_min, v_max] = [{v_min}, {v_max}]")
+    cdef cnp.ndarray[cnp.float64_t, ndim=1] c = np.empty(n)
+    cdef cnp.ndarray[cnp.float64_t, ndim=1] rms = np.empty(n)
+    cdef cnp.ndarray[cnp.uint8_t, ndim=1] begins = np.zeros(n, dtype=np.uint8)
+    cdef ChatterMonitor m
+    chatter_reset(&m)
+    with nogil:
+        for k in range(n):
+            begins[k] = chatter_update(&m, vv[k], span, &c[k])
+            rms[k] = chatter_dv_rms(&m)
+    return c, rms, begins.astype(bool)
+
+
+CHATTER_STEPS = CHATTER_WINDOW          # memory of the averages and warm-up, in steps
+CHATTER_THRESHOLD = CHATTER_ON          # chatter at which a warning episode begins
 
 
 include "_filters.pxi"

@@ -47,7 +47,12 @@ class PpcParams(ctypes.Structure):
 class PpcState(ctypes.Structure):
     _fields_ = [("aHat", c_double), ("zetaHat", c_double), ("DHat", c_double), ("rho0", c_double),
                 ("tReset", c_double), ("funnelResets", c_int), ("lastCut", c_double), ("saturated", c_int),
-                ("saturations", c_int), ("stepChecked", c_int)]
+                ("saturations", c_int), ("hChecked", c_double)]
+
+
+class ChatterMonitor(ctypes.Structure):
+    _fields_ = [(n, c_double) for n in ("vLast", "dv1", "dv2", "twoStep", "second", "lagTwo", "weight")] + \
+        [("samples", c_int), ("chattering", c_int), ("episodes", c_int)]
 
 
 class PiGains(ctypes.Structure):
@@ -62,9 +67,10 @@ class ControllerData(ctypes.Structure):
     _fields_ = [("est", AspiParams), ("ppc", PpcParams), ("mode", c_int), ("piSpeed", c_double)] + \
         [(n, c_double) for n in ("x", "xd", "dxd", "v", "ud", "e", "rho", "funnelLow", "funnelUp", "z1",
                                  "zetaHat", "aHat", "DHat", "inverseResidual", "zetaCap", "stepLimit",
-                                 "stepLimitDelayed")] + \
+                                 "stepLimitDelayed", "chatter", "dvRms")] + \
         [("inFunnel", c_int), ("saturated", c_int), ("funnelResets", c_int), ("inverseEvaluations", c_int),
-         ("eff", PpcParams), ("mem", AspiMemory), ("st", PpcState), ("pi", PiState), ("t0", c_double)]
+         ("eff", PpcParams), ("mem", AspiMemory), ("st", PpcState), ("pi", PiState), ("mon", ChatterMonitor),
+         ("t0", c_double)]
 
 
 # the mode 2 outputs that are fields of the PI's state

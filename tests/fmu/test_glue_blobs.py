@@ -233,6 +233,17 @@ CONTROLLER_CASES = {
     "C6 funnel bounds": (lambda d: setattr(d, "funnelUp", d.funnelUp * 2), "not a funnel"),
     "C6 zetaHat output": (lambda d: setattr(d, "zetaHat", -1.0), "outputs zetaHat"),
     "C6 inverseEvaluations": (_set("inverseEvaluations", 65), "inverseEvaluations = 65"),
+    "C4 step size checked < 0": (_set("st.hChecked", -1e-3), "step size last checked"),
+    "C9 chatter average < 0": (_set("mon.second", -1.0), "chatter: averages"),
+    "C9 chatter average beyond the range": (lambda d: setattr(d.mon, "lagTwo", 4 * 12.0 ** 2 * d.mon.weight * 1.01),
+                                            "chatter: averages"),
+    "C9 chatter weight": (lambda d: setattr(d.mon, "weight", 0.0), "average weight 0"),
+    "C9 chatter episode before the warm-up": (
+        lambda d: (setattr(d.mon, "chattering", 1), setattr(d.mon, "episodes", 1)), "before the warm-up"),
+    "C9 chatter episode not counted": (_set("mon.chattering", 1), "episode flag 1 and count 0"),
+    "C9 chatter output": (_set("chatter", 0.5), "not those of the monitor"),
+    "C9 dvRms output": (lambda d: setattr(d, "dvRms", d.dvRms + 1e-3), "not those of the monitor"),
+    "C9 monitor's last command is not v": (lambda d: setattr(d.mon, "vLast", d.v - 1e-9), "not those of the monitor"),
 }
 
 MODEL_CASES = [("AspiActuator", c) for c in ACTUATOR_CASES] + [("AspiController", c) for c in CONTROLLER_CASES]
