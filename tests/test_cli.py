@@ -147,6 +147,24 @@ def test_simulate_command(fmu_dir, tmp_path, capsys, mode):
         assert np.max(np.abs(r["plant.u"] - r["controller.ud"])) < 1e-9
     else:
         assert "in funnel: yes" in text
+        assert "chatter max 0.0" in text and "but the current chatters" not in text
+
+
+def test_simulate_summary_does_not_call_a_chattering_loop_in_the_funnel_plainly(fmu_dir, tmp_path, capsys):
+    """tau = 0.04 s under tauModel = 0.1 s at h = 4 ms (issue 18): the funnel holds; either
+    the command does not alternate or the summary says the current chatters, with the maxima
+    of chatter and dvRms after 1 s that the CSV holds."""
+    out = tmp_path / "fast.csv"
+    assert main(["simulate", "--tau", "0.04", "--step", "0.004", "--stop-time", "20",
+                 "--fmu-dir", fmu_dir, "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    r = read_csv(out)
+    after = r["time"] >= 1.0
+    peak, rms = np.max(r["controller.chatter"][after]), np.max(r["controller.dvRms"][after])
+    assert f"chatter max {peak:.2f}, dvRms max {rms:.3g} A (after 1 s)" in text
+    dv = np.diff(r["controller.v"][after])
+    if np.mean(dv[1:] * dv[:-1] < 0) > 0.05:
+        assert peak >= 0.3 and f"in funnel: yes, but the current chatters (chatter {peak:.2f} >= 0.3)" in text
 
 
 def test_usage_errors_exit_2(fmu_dir, tmp_path, capsys):

@@ -148,13 +148,18 @@ def test_metrics_of_known_tracks():
     e = np.where(t >= 5.0, 0.5 * np.sin(2 * np.pi * t), 3.0 * (t < 1))
     alternating = np.where(np.arange(n) % 2 == 0, 1.0, 6.0)
     m = metrics(_track(alternating, e, low=-4, up=4), config)
-    assert m["chatter"] == 1.0                         # a period-2 limit cycle
+    assert m["dv_sign_changes"] == 1.0                 # a period-2 limit cycle
+    assert m["chatter"] >= 0.99 and m["dv_rms"] == pytest.approx(5.0)  # the C monitor over v
     assert m["e_late_max"] == pytest.approx(0.5, rel=1e-6)
     assert m["e_late_rms"] == pytest.approx(0.5 / math.sqrt(2), rel=1e-3)
     assert m["max_abs_v"] == 6.0 and m["saturated_fraction"] == 0.5
     assert m["funnel_held"] and m["funnel_resets"] == 0
     smooth = metrics(_track(np.sin(t), e, low=-4, up=4), config)
-    assert smooth["chatter"] < 0.001 and smooth["saturated_fraction"] == 0.0
+    assert smooth["dv_sign_changes"] < 0.001 and smooth["saturated_fraction"] == 0.0
+    # dv = 1e-3 cos t: its rms over the last 512 steps is below 1e-3, near it at the peaks
+    assert smooth["chatter"] < 0.001 and 0.8e-3 < smooth["dv_rms"] <= 1e-3
+    noise = metrics(_track(np.random.default_rng(1).normal(0, 0.1, n), e, low=-4, up=4), config)
+    assert noise["dv_sign_changes"] > 0.6 and noise["chatter"] < 0.3  # noise is not chatter
     # without a funnelResets output: each entry into the edge or outside counts once
     left = metrics(_track(np.sin(t), e), config)        # e = 3 > funnelUp for t < 1 s
     assert left["funnel_resets"] == 0  # it starts outside and enters: no exit
@@ -211,13 +216,13 @@ def test_the_time_scale_claim_fails_when_a_run_inside_the_step_rule_chatters():
 
     data = np.zeros(3, dtype=[("tau", float), ("step", float), ("h_over_tau", float),
                               ("funnel_held", bool), ("funnel_resets", float),
-                              ("e_late_max", float), ("chatter", float), ("failed", bool)])
+                              ("e_late_max", float), ("dv_sign_changes", float), ("failed", bool)])
     data["h_over_tau"] = [0.01, 0.05, 0.5]
     data["funnel_held"] = [True, True, False]       # outside the rule a failure is allowed
-    data["chatter"] = [0.0, 0.01, 0.9]
+    data["dv_sign_changes"] = [0.0, 0.01, 0.9]
     spec = timescale_sweep.spec()
     assert [c.holds for c in timescale_sweep.assess(data, spec)] == [True, True]
-    data["chatter"][1] = 0.2
+    data["dv_sign_changes"][1] = 0.2
     assert timescale_sweep.assess(data, spec)[1].holds is False
     data["failed"][2] = True
     assert timescale_sweep.assess(data, spec)[0].holds is False
@@ -232,7 +237,8 @@ def test_the_summary_counts_and_names_the_worst_cases(tmp_path):
     spec = Spec(factors={"weight_scale": [0.9, 1.1], "noise_std": [0.0, 0.05]},
                 plot={"x": "weight_scale", "y": "noise_std"})
     ok = {"funnel_resets": 0, "e_late_rms": 0.05, "max_abs_v": 3.0,
-          "saturated_fraction": 0.0, "chatter": 0.0, "error": None}
+          "saturated_fraction": 0.0, "chatter": 0.0, "dv_rms": 0.0, "dv_sign_changes": 0.0,
+          "error": None}
     rows = [{"run_id": "a", "index": 0, "weight_scale": 0.9, "noise_std": 0.0, **ok,
              "funnel_held": True, "e_late_max": 0.1},
             {"run_id": "b", "index": 1, "weight_scale": 0.9, "noise_std": 0.05, **ok,

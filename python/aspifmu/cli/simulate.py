@@ -194,6 +194,22 @@ def _too_large(exc, stop, step):
             f"{k * step:g} (a row every {k} steps) or more, or pass --allow-large-output")
 
 
+def _with_chatter(res, stop, funnel):
+    """(funnel verdict, "chatter ..., " text) from the controller's chatter monitor: a loop
+    that holds its funnel while its current chatters is not reported as a plain yes."""
+    from ..chatter import THRESHOLD, after_start, describe
+
+    after = after_start(res["time"], stop)
+    if not after.any():
+        return funnel, ""
+    peak = float(np.max(res["controller.chatter"][after]))
+    text, chatters = describe(peak, float(np.max(res["controller.dvRms"][after])))
+    if chatters and funnel == "yes":
+        funnel = (f"yes, but the current chatters (chatter {peak:.2f} >= {THRESHOLD:g}): a "
+                  "period-2 oscillation of the sampled loop; see the controller's warning")
+    return funnel, text + ", "
+
+
 def run(args):
     """Run the co-simulation, write the CSV, print the summary; 0."""
     from ..cosim import write_csv
@@ -220,12 +236,16 @@ def run(args):
     resets = (f", funnel resets: {int(res['controller.funnelResets'][-1])}"
               if "controller.funnelResets" in res.dtype.names else "")
     thinned = f", a row every {every} steps" if every > 1 else ""
+    funnel = "yes" if np.all(track["inFunnel"]) else "no"
+    monitor = ""
+    if "controller.chatter" in res.dtype.names:
+        funnel, monitor = _with_chatter(res, stop, funnel)
     print(f"mode {mode}, {algorithm}, {stats['steps']} steps of {step:g} s{thinned}: "
           f"max |x - xd| {np.max(np.abs(track['e'])):.4g} um "
           f"(last {window:g} s: {np.max(np.abs(track['e'][late])):.4g} um), "
           f"max |u - ud| {residual}, "
           f"max |v| {np.max(np.abs(track['v'])):.3g} A, "
-          f"in funnel: {'yes' if np.all(track['inFunnel']) else 'no'}{resets}")
+          f"{monitor}in funnel: {funnel}{resets}")
     if args.realtime:
         print(f"real time: loop {stats['loop_time']:.4f} s for {stop:g} s, "
               f"{stats['deadline_misses']} of {stats['steps']} steps started more than "

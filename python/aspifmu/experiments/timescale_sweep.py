@@ -5,9 +5,9 @@ of the closed loop of the closed-loop experiment, 10 s each, over tau = 0.1, 0.0
 0.01 s and h = 1, 2, 5 and 10 ms (12 runs; h/tau from 0.01 to 1), with the controller told
 the actuator's time constant (``tau_model`` = tau) where the controller has that parameter.
 It is the small version of examples/timescale_map.toml; the map shows where the sampled
-loop holds its funnel and where the command starts to chatter (Δv changing sign at most
-samples). The paper has no such figure: this is a robustness check of this
-implementation, not a reproduction.
+loop holds its funnel and where the command starts to alternate (Δv changing sign at most
+samples; ideal sensor, so the sign count is not confused by noise). The paper has no such
+figure: this is a robustness check of this implementation, not a reproduction.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ NAME = "timescale_sweep"
 TAUS = (0.1, 0.03, 0.01)
 STEPS = (1e-3, 2e-3, 5e-3, 1e-2)
 STOP_TIME = 10.0
-CHATTER_LIMIT = 0.05   # fraction of samples with a sign change of dv that counts as chatter
+CHATTER_LIMIT = 0.05   # fraction of samples with a sign change of dv that counts as alternating
 FIGURE = "timescale_map"
 
 
@@ -61,12 +61,12 @@ def run(fmus, *, identification=None, workers=2, progress=None):
     rows = sorted(table.to_pylist(), key=lambda r: r["index"])
     data = np.empty(len(rows), dtype=[
         ("tau", float), ("step", float), ("h_over_tau", float), ("funnel_held", bool),
-        ("funnel_resets", float), ("e_late_max", float), ("chatter", float),
+        ("funnel_resets", float), ("e_late_max", float), ("dv_sign_changes", float),
         ("failed", bool)])
     for i, r in enumerate(rows):
         data[i] = (r["tau"], r["step"], r["step"] / r["tau"], bool(r["funnel_held"]),
                    np.nan if r["funnel_resets"] is None else r["funnel_resets"],
-                   r["e_late_max"], r["chatter"], r["error"] is not None)
+                   r["e_late_max"], r["dv_sign_changes"], r["error"] is not None)
     from ..sweep.summary import draw_map
 
     return ExperimentResult(
@@ -82,7 +82,7 @@ def assess(data, sweep):
     """The claims of the map (checks of this project: the paper has no such map)."""
     from ..paramfile import STEP_PER_TAU
 
-    good = data["funnel_held"] & (data["chatter"] <= CHATTER_LIMIT) & ~data["failed"]
+    good = data["funnel_held"] & (data["dv_sign_changes"] <= CHATTER_LIMIT) & ~data["failed"]
     smooth = data[good]
     largest = f"{smooth['h_over_tau'].max():.3g}" if len(smooth) else "none"
     follows = "tau_model = tau" if "tau_model" in sweep.constants else "default tauModel"
@@ -91,7 +91,7 @@ def assess(data, sweep):
         Claim(f"sweep of {len(data)} runs on a local Dask cluster", "every run has its row",
               f"{len(data) - int(data['failed'].sum())} of {len(data)} runs without error",
               Kind.CHECK, bool(not data["failed"].any()), "", FIGURE),
-        Claim(f"funnel held, chatter <= {CHATTER_LIMIT:.0%}, wherever h/tau <= 1/{STEP_PER_TAU:g} "
+        Claim(f"funnel held, dv sign changes <= {CHATTER_LIMIT:.0%}, wherever h/tau <= 1/{STEP_PER_TAU:g} "
               f"({follows})", "every such run (the default step rule of a parameter file)",
               f"{int(np.sum(good & inside))} of {int(np.sum(inside))} runs; in all "
               f"{len(smooth)} of {len(data)}, largest h/tau {largest}",

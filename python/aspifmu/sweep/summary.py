@@ -51,7 +51,7 @@ def summary(table: pa.Table, spec, worst: int = 5) -> str:
         else:
             what = (f"{'held' if r['funnel_held'] else 'NOT held'} "
                     f"(resets {r['funnel_resets']}), late max |e| {r['e_late_max']:.4g} um, "
-                    f"chatter {r['chatter']:.0%}")
+                    f"chatter {r['chatter']:.2f}, rms dv {r['dv_rms']:.3g} A")
         lines.append(f"  run {r['index']} [{r['run_id']}] {factors}: {what}")
     return "\n".join(lines)
 

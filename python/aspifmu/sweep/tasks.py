@@ -18,8 +18,13 @@ Metrics of a row (``METRICS``; NaN/None when the run failed, ``error`` then says
 * ``max_abs_v``: max |v|;
 * ``saturated_fraction``: fraction of samples with ``saturated`` true (without that
   output: v at vMin or vMax);
-* ``chatter``: fraction of samples after the first second at which dv_k = v_k - v_k-1
-  changes sign (a period-2 limit cycle gives 1);
+* ``chatter``: max after the first second of the controller's ``chatter`` output, the
+  share of dv_k = v_k - v_k-1 that is a period-2 oscillation (docs/model.md §8.7; for a
+  controller without that output, the same monitor run over v through aspifmu._core);
+* ``dv_rms``: max after the first second of its ``dvRms``, the rms of dv per step over the
+  last 512 steps (A);
+* ``dv_sign_changes``: fraction of samples after the first second at which dv changes
+  sign (a period-2 limit cycle gives 1, but so does white sensor noise on ~2/3);
 * ``wall_time`` (s), ``worker`` (where it ran), ``error`` (None when it ran).
 """
 
@@ -36,10 +41,11 @@ from typing import Any, Dict, List, Optional, Tuple
 
 import numpy as np
 
+from ..chatter import after_start, series
+
 __all__ = ["METRICS", "run_one", "run_batch", "metrics", "start_values_of"]
 
 LATE_WINDOW = 5.0     # s: the window of e_late_max / e_late_rms
-CHATTER_AFTER = 1.0   # s: the start-up transient left out of the chatter fraction
 
 # column -> arrow type name (the row schema after the run id and the factor columns)
 METRICS = {
@@ -50,6 +56,8 @@ METRICS = {
     "max_abs_v": "float64",
     "saturated_fraction": "float64",
     "chatter": "float64",
+    "dv_rms": "float64",
+    "dv_sign_changes": "float64",
     "wall_time": "float64",
     "worker": "string",
     "error": "string",
@@ -92,7 +100,8 @@ def _simulate(config, fmus):
     track = {"time": t[:-1], "x": res["plant.x"][:-1],
              "xd": amp * np.sin(w * t[:-1])}
     track["e"] = track["x"] - track["xd"]
-    for name in ("funnelLow", "funnelUp", "v", "inFunnel", "funnelResets", "saturated"):
+    for name in ("funnelLow", "funnelUp", "v", "inFunnel", "funnelResets", "saturated", "chatter",
+                 "dvRms"):
         if f"controller.{name}" in res.dtype.names:
             track[name] = res[f"controller.{name}"][1:]
     return res, track
@@ -114,10 +123,15 @@ def metrics(track: Dict[str, np.ndarray], config: Dict[str, Any]) -> Dict[str, A
     if "saturated" in track:
         sat = np.asarray(track["saturated"], dtype=bool)
     else:
-        lo, hi = float(config["controller"]["vMin"]), float(config["controller"]["vMax"])
+        lo, hi = _current_range(config, v)
         sat = (v <= lo + 1e-12 * max(1.0, abs(lo))) | (v >= hi - 1e-12 * max(1.0, abs(hi)))
-    dv = np.diff(v[t >= min(CHATTER_AFTER, stop / 2) - 0.5 * h])
-    chatter = float(np.mean(dv[1:] * dv[:-1] < 0)) if len(dv) > 1 else math.nan
+    after = after_start(t, stop, 0.5 * h)  # chatter, dv_rms, dv_sign_changes leave it out
+    dv = np.diff(v[after])
+    sign_changes = float(np.mean(dv[1:] * dv[:-1] < 0)) if len(dv) > 1 else math.nan
+    if "chatter" in track:
+        chatter, dv_rms = track["chatter"], track["dvRms"]
+    else:  # a controller without the monitor: the same C monitor over its command
+        chatter, dv_rms, _begins = series(v, *_current_range(config, v))
     return {
         "funnel_held": held,
         "funnel_resets": resets,
@@ -125,8 +139,18 @@ def metrics(track: Dict[str, np.ndarray], config: Dict[str, Any]) -> Dict[str, A
         "e_late_rms": float(np.sqrt(np.mean(e_late ** 2))),
         "max_abs_v": float(np.max(np.abs(v))),
         "saturated_fraction": float(np.mean(sat)),
-        "chatter": chatter,
+        "chatter": float(np.max(chatter[after])) if after.any() else math.nan,
+        "dv_rms": float(np.max(dv_rms[after])) if after.any() else math.nan,
+        "dv_sign_changes": sign_changes,
     }
+
+
+def _current_range(config, v):
+    """(vMin, vMax) of the controller's configuration, else the range v covers."""
+    ctrl = config.get("controller", {})
+    lo = float(ctrl.get("vMin", np.min(v)))
+    hi = float(ctrl.get("vMax", np.max(v)))
+    return lo, hi if hi > lo else lo + 1.0
 
 
 def _worker_name():
@@ -141,7 +165,7 @@ def failed_row(error: str) -> Dict[str, Any]:
     """The metric columns of a run that did not finish."""
     return {"funnel_held": None, "funnel_resets": None, "e_late_max": math.nan,
             "e_late_rms": math.nan, "max_abs_v": math.nan, "saturated_fraction": math.nan,
-            "chatter": math.nan, "error": error}
+            "chatter": math.nan, "dv_rms": math.nan, "dv_sign_changes": math.nan, "error": error}
 
 
 def run_one(config: Dict[str, Any], fmus: Dict[str, str],
