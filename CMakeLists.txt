@@ -4,18 +4,18 @@
 #   cmake --build build/c --target fmus                        # and the .fmu archives
 #
 # Every fmu_src/<Id>/model.c is one model, built for each FMI version into
-# build/c/fmi<version>/<Id>/binaries/<platform>/<Id>.<so|dll|dylib>; the `fmus` target packs
+# build/c/fmi<version>/<Id>/binaries/<platform>/<Id>.<so|dll|dylib> (FMI 2.0 and 3.0); the `fmus` target packs
 # build/c/fmus/fmi<version>/<Id>.fmu. The flags are those of `python build.py`
 # (fmu_src/cmake/cflags.cmake), the headers the committed FMI headers (fmu_src/include/),
 # the model descriptions the committed ones that build.py generates from the variable
-# tables (fmu_src/<Id>/modelDescription.xml); no step runs Python. docs/guides/hil.md
-# tells how to compile the same sources in another toolchain.
+# tables (fmu_src/<Id>/modelDescription.xml, FMI 3.0: fmu_src/<Id>/fmi3/); no step runs
+# Python. docs/guides/hil.md tells how to compile the same sources in another toolchain.
 cmake_minimum_required(VERSION 3.13)
 project(aspifmu C)
 
 set(ASPI_SRC "${CMAKE_CURRENT_SOURCE_DIR}/fmu_src")
 include("${ASPI_SRC}/cmake/cflags.cmake")
-set(ASPI_FMI_VERSIONS 2 CACHE STRING "FMI versions to build (2, 3 or \"2;3\")")
+set(ASPI_FMI_VERSIONS 2 3 CACHE STRING "FMI versions to build (2, 3 or \"2;3\")")
 
 if(WIN32)
   set(aspi_system WINDOWS)

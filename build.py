@@ -1,10 +1,13 @@
 """Builds every FMU of fmu_src/ into build/fmus/
-(python build.py [--platforms native|all] [--force] [--out DIR] [--update-sources] [IDS...]).
+(python build.py [--platforms native|all] [--force] [--out DIR] [--update-sources]
+[--fmi-version 2|3|both] [IDS...]).
 
 The logic lives in aspifmu.fmubuild; this script only makes it runnable from a checkout
 without installing the package first (it needs markdown; the FMI headers are committed in
 fmu_src/include/, and CMakeLists.txt builds the same binaries without Python).
---update-sources also rewrites the committed fmu_src/<Id>/modelDescription.xml.
+--update-sources also rewrites the committed fmu_src/<Id>/modelDescription.xml (FMI 3.0:
+fmu_src/<Id>/fmi3/). --fmi-version 3 builds FMI 3.0 FMUs of the same sources into --out,
+both FMI 2.0 into --out/fmi2/ and FMI 3.0 into --out/fmi3/; the default is 2.
 Exit status: 0 built, 1 a compile error (the compiler's output follows), 2 a missing
 dependency or an output folder that cannot be written (one line)."""
 import argparse
@@ -42,10 +45,17 @@ def main(argv=None):
                          "with the Zig toolchain from the ziglang package), or names separated by commas")
     ap.add_argument("--update-sources", action="store_true",
                     help="also rewrite the committed fmu_src/<Id>/modelDescription.xml")
+    ap.add_argument("--fmi-version", default="2", choices=("2", "3", "both"),
+                    help="2 (default), 3, or both (into OUT/fmi2/ and OUT/fmi3/)")
     args = ap.parse_args(argv)
+    versions = fmubuild.version_folders(args.out, args.fmi_version)
     try:
-        fmus = fmubuild.build_fmus(args.out, ids=args.ids or None, force=args.force,
-                                   platforms=args.platforms, update_sources=args.update_sources)
+        fmus = {}
+        for version, out in versions.items():
+            built = fmubuild.build_fmus(out, ids=args.ids or None, force=args.force, platforms=args.platforms,
+                                        update_sources=args.update_sources, fmi_version=version)
+            fmus.update({f"{model_id} (FMI {version}.0)" if len(versions) > 1 else model_id: path
+                         for model_id, path in built.items()})
     except (RuntimeError, ValueError) as exc:
         print(f"build.py: {exc}", file=sys.stderr)
         return 1

@@ -128,7 +128,7 @@ extensions = [
         "aspifmu.cosim._loop",
         sources=["python/aspifmu/cosim/_loop.pyx"],
         include_dirs=["python/aspifmu/cosim"],
-        depends=["python/aspifmu/cosim/_clock.h"],
+        depends=["python/aspifmu/cosim/_clock.h", "python/aspifmu/cosim/_fmi3_shim.h"],
     ),
 ]
 

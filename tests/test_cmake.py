@@ -67,7 +67,7 @@ def cmake_build(tmp_path_factory):
 
 @pytest.mark.slow
 def test_cmake_builds_every_binary_and_archive(cmake_build):
-    for version in (2,):
+    for version in (2, 3):
         for model in model_ids():
             fmu = cmake_build / "fmus" / f"fmi{version}" / f"{model}.fmu"
             with zipfile.ZipFile(fmu) as zf:

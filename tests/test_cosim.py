@@ -354,8 +354,9 @@ def test_files_that_are_not_usable_fmi2_cosimulation_fmus_are_refused(fmus, tmp_
                                 "not a co-simulation FMU"),
         "FMI 1.0": (_fmu_with(tmp_path / "fmi1.fmu", {"modelDescription.xml": _FMI1}),
                     "FMI 1.0 is not supported"),
-        "FMI 3.0": (_fmu_with(tmp_path / "fmi3.fmu", {"modelDescription.xml": _FMI3}),
-                    "FMI 3.0 is not supported"),
+        # FMI 3.0 is supported (tests/test_fmi3.py): its binary folder is FMI 3.0's
+        "FMI 3.0 without a binary": (_fmu_with(tmp_path / "fmi3.fmu", {"modelDescription.xml": _FMI3}),
+                                     r"no binary for this platform \(expected binaries/\w+-\w+/"),
         "no binary for this platform": (str(no_binary), "no binary for this platform"),
     }
     for label, (path, expected) in cases.items():

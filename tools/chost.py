@@ -12,6 +12,7 @@ import subprocess
 from pathlib import Path
 
 from aspifmu.fmubuild import cflags, fmi_include_dir, fmu_src_dir, model_ids
+from aspifmu.fmubuild.sources import c_sources, include_dirs
 
 __all__ = ["HERE", "SANITIZE", "build_fmu_binary", "build_host", "model_ids"]
 
@@ -31,9 +32,9 @@ def _run(cmd):
 def build_fmu_binary(model_id: str, out: Path, extra=()) -> Path:
     """The FMU's shared library from fmu_src, with the build's flags plus ``extra``."""
     src = fmu_src_dir()
-    files = sorted((src / "sources").glob("*.c")) + sorted((src / model_id).glob("*.c"))
-    _run([os.environ.get("CC", "gcc"), *C_FLAGS, *SHARED, *extra, "-I", src / "sources", "-I", src / model_id,
-          "-I", fmi_include_dir(), *files, "-o", out, *cflags.FMU_LINK_FLAGS["linux"]])
+    includes = [arg for d in include_dirs(src, model_id) for arg in ("-I", d)]
+    _run([os.environ.get("CC", "gcc"), *C_FLAGS, *SHARED, *extra, *includes, *c_sources(src, model_id),
+          "-o", out, *cflags.FMU_LINK_FLAGS["linux"]])
     return out
 
 

@@ -18,6 +18,11 @@
   plant's ``x0``, ``xd`` and ``dxd`` at the reference's), so that a master that
   initialises the controller before its sources still starts the loop where it starts.
 
+The FMUs may be FMI 2.0 or FMI 3.0 (``fmi_version``, ``aspifmu ssp --fmi-version 3``):
+FMI 3.0's Float64 and Int32 connectors and parameters are SSP's Real and Integer. The
+reference's step tables are arrays in FMI 3.0, which a parameter set cannot bind element by
+element here: a preset with a ``steps`` reference needs the FMI 2.0 FMUs.
+
 `aspifmu.cosim.ssp` runs such an archive.
 """
 from __future__ import annotations
@@ -31,6 +36,9 @@ from xml.sax.saxutils import quoteattr
 from .fmubuild.archive import zip_add
 
 __all__ = ["COMPONENTS", "CONNECTIONS", "component_start_values", "write_ssp"]
+
+# FMI 3.0 variable types -> SSP 1.0's (SSP names the FMI 2.0 ones)
+_SSP_TYPES = {"Float64": "Real", "Int32": "Integer"}
 
 # component name -> model identifier
 COMPONENTS = {"reference": "AspiReference", "controller": "AspiController", "plant": "AspiActuator"}
@@ -121,7 +129,8 @@ def _ssd(name: str, descriptions: dict, stop_time: float, step: float) -> str:
         lines.append("        <ssd:Connectors>")
         for v in md.modelVariables:
             if v.causality in ("input", "output"):
-                lines.append(f'          <ssd:Connector name={q(v.name)} kind="{v.causality}"><ssc:{v.type}/>'
+                kind = _SSP_TYPES.get(v.type, v.type)
+                lines.append(f'          <ssd:Connector name={q(v.name)} kind="{v.causality}"><ssc:{kind}/>'
                              "</ssd:Connector>")
         lines.append("        </ssd:Connectors>")
         lines.append("        <ssd:ParameterBindings>")
@@ -156,7 +165,7 @@ def _ssd(name: str, descriptions: dict, stop_time: float, step: float) -> str:
 
 
 def write_ssp(out: str | os.PathLike, preset="paper", fmus: dict | None = None,
-              name: str = "closed_loop") -> Path:
+              name: str = "closed_loop", fmi_version: int = 2) -> Path:
     """Writes the closed loop of ``preset`` as the SSP 1.0 archive ``out``.
 
     Parameters
@@ -171,6 +180,8 @@ def write_ssp(out: str | os.PathLike, preset="paper", fmus: dict | None = None,
         default: built (or reused when up to date) in a temporary folder.
     name : str
         The system structure's name.
+    fmi_version : int
+        2 or 3: the FMI version of the FMUs built when `fmus` is not given.
 
     Returns
     -------
@@ -192,12 +203,16 @@ def write_ssp(out: str | os.PathLike, preset="paper", fmus: dict | None = None,
         if fmus is None:
             from .fmubuild import build_fmus
 
-            fmus = build_fmus(tmp, ids=sorted(set(COMPONENTS.values())), update_sources=False)
+            fmus = build_fmus(tmp, ids=sorted(set(COMPONENTS.values())), update_sources=False,
+                              fmi_version=fmi_version)
         descriptions = {c: read_model_description(str(fmus[model_id])) for c, model_id in COMPONENTS.items()}
         files = {"SystemStructure.ssd": _ssd(name, descriptions, p.stop_time, p.step).encode("utf-8")}
         for component, md in descriptions.items():
-            types = {v.name: v.type for v in md.modelVariables}
+            types = {v.name: _SSP_TYPES.get(v.type, v.type) for v in md.modelVariables if not v.dimensions}
             unknown = [k for k in starts[component] if k not in types]
+            if unknown and md.fmiVersion == "3.0" and "[" in unknown[0]:
+                raise ValueError(f"{component}.{unknown[0]}: an element of an FMI 3.0 array variable, which "
+                                 "the archive cannot bind; use the FMI 2.0 FMUs for this preset")
             if unknown:
                 raise ValueError(f"{component}.{unknown[0]}: {md.coSimulation.modelIdentifier} has no "
                                  "such variable; remove it from the preset")

@@ -23,11 +23,13 @@ class DeprecatedOption(argparse.Action):
         setattr(namespace, self.dest, values)
 
 
-def build_or_reuse_fmus(fmu_dir, rebuild=False):
-    """Build the FMUs into `fmu_dir` when they are missing or stale; return {model id: path}.
+def build_or_reuse_fmus(fmu_dir, rebuild=False, fmi_version=2):
+    """Build the FMUs (FMI `fmi_version`, 2 or 3) into `fmu_dir` when they are missing or
+    stale; return {model id: path}.
 
     Leaves fmu_src/ as it is (``python build.py --update-sources`` is the developer's
     command that refreshes the committed modelDescription.xml).
     """
     from ..fmubuild import build_fmus
-    return {k: str(v) for k, v in build_fmus(fmu_dir, force=rebuild, update_sources=False).items()}
+    return {k: str(v) for k, v in build_fmus(fmu_dir, force=rebuild, update_sources=False,
+                                             fmi_version=fmi_version).items()}

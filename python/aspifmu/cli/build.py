@@ -1,4 +1,7 @@
-"""``aspifmu build [--params PARAMS.json] [--out DIR]``: build both FMUs.
+"""``aspifmu build [--params PARAMS.json] [--out DIR] [--fmi-version 2|3|both]``: build the FMUs.
+
+--fmi-version 3 writes FMI 3.0 co-simulation FMUs of the same sources into DIR, ``both``
+writes FMI 2.0 into DIR/fmi2/ and FMI 3.0 into DIR/fmi3/; the default is FMI 2.0.
 
 With --params, the FMUs' defaults are the actuator of that parameter file (``aspifmu
 identify`` writes it): AspiActuator is its digital twin (ASPI model and tau),
@@ -28,6 +31,8 @@ def add_parser(subparsers):
     b.add_argument("--force", action="store_true",
                    help="build from a parameter file whose fit.verdict is 'does not explain "
                    "the data'")
+    b.add_argument("--fmi-version", default="2", choices=("2", "3", "both"),
+                   help="2 (default), 3, or both (into OUT/fmi2/ and OUT/fmi3/)")
     b.set_defaults(func=run)
     return b
 
@@ -36,14 +41,13 @@ def run(args):
     """Build, print what was built; 0."""
     from fmpy import read_model_description
 
-    from ..fmubuild import build_fmus
+    from ..fmubuild import build_fmus, version_folders
     from ..fmubuild.actuator import build_actuator_fmus
     from ..paramfile import ActuatorParameters
     from ..verdict import DOES_NOT_EXPLAIN
 
-    if args.params is None:
-        fmus = build_fmus(args.out, force=True, update_sources=False)
-    else:
+    params = None
+    if args.params is not None:
         params = ActuatorParameters.load(args.params)
         verdict = params.fit.get("verdict")
         if verdict == DOES_NOT_EXPLAIN and not args.force:
@@ -51,8 +55,14 @@ def run(args):
             raise ValueError(f"{args.params}: fit.verdict = {verdict!r}"
                              + (f" ({why})" if why else "")
                              + "; the FMUs would not be this actuator: build anyway with --force")
-        fmus = build_actuator_fmus(params, args.out)
-    for _model_id, path in fmus.items():
+    built = []
+    for version, out in version_folders(args.out, args.fmi_version).items():
+        if params is None:
+            fmus = build_fmus(out, force=True, update_sources=False, fmi_version=version)
+        else:
+            fmus = build_actuator_fmus(params, out, fmi_version=version)
+        built += fmus.values()
+    for path in built:
         md = read_model_description(str(path))
         starts = {v.name: v.start for v in md.modelVariables}
         shown = ", ".join(f"{k} = {float(starts[k]):.6g}" for k in ("tau", "tauModel", "vMin", "vMax")

@@ -15,6 +15,18 @@ cdef extern from "_clock.h" nogil:
     void aspi_wait_until(double t, double spin)
     long aspi_set_timer_slack(long ns)
 
+cdef extern from "_fmi3_shim.h" nogil:
+    int aspi_fmi3_do_step(void*, double, double, int)
+    int aspi_fmi3_set_real(void*, const unsigned int*, size_t, const double*)
+    int aspi_fmi3_get_real(void*, const unsigned int*, size_t, double*)
+    int aspi_fmi3_set_integer(void*, const unsigned int*, size_t, const int*)
+    int aspi_fmi3_get_integer(void*, const unsigned int*, size_t, int*)
+    int aspi_fmi3_set_boolean(void*, const unsigned int*, size_t, const int*)
+    int aspi_fmi3_get_boolean(void*, const unsigned int*, size_t, int*)
+    int aspi_fmi3_get_state(void*, void**)
+    int aspi_fmi3_set_state(void*, void*)
+    int aspi_fmi3_free_state(void*, void**)
+
 ctypedef int (*do_step_fn)(void*, double, double, int) noexcept nogil
 ctypedef int (*set_real_fn)(void*, const unsigned int*, size_t, const double*) noexcept nogil
 ctypedef int (*set_int_fn)(void*, const unsigned int*, size_t, const int*) noexcept nogil
@@ -27,6 +39,19 @@ ctypedef int (*set_state_fn)(void*, void*) noexcept nogil
 cdef enum:
     K_SET, K_GET, K_DO_STEP, K_GET_STATE, K_SET_STATE, K_EXHAUSTED
 _KINDS = ("set", "get", "fmi2DoStep", "fmi2GetFMUstate", "fmi2SetFMUstate", "exhausted")
+
+
+def fmi3_shims():
+    """Addresses of the fmi2-signature functions of _fmi3_shim.h, by the fmi2 function each
+    stands for: both loops call an FMI 3.0 instance through them (aspifmu.cosim.fmu3)."""
+    return {"fmi2DoStep": <size_t>&aspi_fmi3_do_step,
+            "fmi2SetReal": <size_t>&aspi_fmi3_set_real, "fmi2GetReal": <size_t>&aspi_fmi3_get_real,
+            "fmi2SetInteger": <size_t>&aspi_fmi3_set_integer,
+            "fmi2GetInteger": <size_t>&aspi_fmi3_get_integer,
+            "fmi2SetBoolean": <size_t>&aspi_fmi3_set_boolean,
+            "fmi2GetBoolean": <size_t>&aspi_fmi3_get_boolean,
+            "fmi2GetFMUstate": <size_t>&aspi_fmi3_get_state, "fmi2SetFMUstate": <size_t>&aspi_fmi3_set_state,
+            "fmi2FreeFMUstate": <size_t>&aspi_fmi3_free_state}
 
 # sweep results
 cdef enum:

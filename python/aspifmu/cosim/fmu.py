@@ -1,5 +1,5 @@
-"""The adapter to FMU files and binaries: the only module of the master that touches fmpy or
-calls fmi2 functions.
+"""The adapter to FMU files and binaries: the only module of the master (with `fmu3`, its
+FMI 3.0 binding) that touches fmpy or calls FMI functions.
 
 ``ExtractedFMU`` is one FMU file, read and extracted once (shared by all instances of it);
 ``Instance`` is one live FMU instance with the raw fmi2 functions of its binary; ``IOBatch``
@@ -13,11 +13,12 @@ import ctypes
 import difflib
 import os
 import pathlib
-import sys
 import tempfile
 from ctypes import CFUNCTYPE, POINTER, c_char_p, c_double, c_int, c_size_t, c_uint, c_void_p
 
 import numpy as np
+
+from .fmu3 import FMI3_TYPES, binary_path, bind_fmi3, load_library
 
 __all__ = ["FMUError", "open_instances", "ExtractedFMU", "Instance", "IOBatch", "vtype",
            "address", "DoStepFunction", "STATUS", "OK", "WARNING", "DISCARD", "ERROR", "FATAL"]
@@ -58,8 +59,9 @@ class FMUError(RuntimeError):
 
 
 def vtype(v):
-    """The fmi2 type a variable is moved with (Enumerations travel as Integer)."""
-    return "Integer" if v.type == "Enumeration" else v.type
+    """The fmi2 type a variable is moved with (Enumerations travel as Integer, FMI 3.0's
+    Float64 as Real and Int32 as Integer)."""
+    return FMI3_TYPES.get(v.type, v.type)
 
 
 class ExtractedFMU:
@@ -67,7 +69,6 @@ class ExtractedFMU:
     ``unzip_root`` (shared by all instances of the same file)."""
 
     def __init__(self, path, unzip_root):
-        import fmpy
         from fmpy import extract, read_model_description
 
         self.path = os.path.abspath(os.fspath(path))
@@ -78,8 +79,9 @@ class ExtractedFMU:
         except Exception as exc:  # zipfile, XML and fmpy's validation errors
             raise ValueError(f"{self.path}: not an FMU, or its modelDescription.xml cannot be "
                              f"read ({type(exc).__name__}: {exc})") from None
-        if md.fmiVersion != "2.0":
-            raise ValueError(f"{self.path}: FMI {md.fmiVersion} is not supported (FMI 2.0 only)")
+        if md.fmiVersion not in ("2.0", "3.0"):
+            raise ValueError(f"{self.path}: FMI {md.fmiVersion} is not supported (FMI 2.0 and 3.0)")
+        self.fmi_version = int(md.fmiVersion[0])
         if md.coSimulation is None:
             raise ValueError(f"{self.path}: not a co-simulation FMU")
         self.md = md
@@ -87,12 +89,10 @@ class ExtractedFMU:
         self.can_rollback = bool(md.coSimulation.canGetAndSetFMUstate)
         self.only_once = bool(md.coSimulation.canBeInstantiatedOnlyOncePerProcess)
         self.unzip_dir = extract(self.path, unzipdir=tempfile.mkdtemp(dir=unzip_root))
-        binary = os.path.join(self.unzip_dir, "binaries", fmpy.platform,
-                              self.identifier + fmpy.sharedLibraryExtension)
+        binary = self.binary_path()
         if not os.path.isfile(binary):
             raise ValueError(f"{self.path}: no binary for this platform (expected "
-                             f"binaries/{fmpy.platform}/{self.identifier}"
-                             f"{fmpy.sharedLibraryExtension}); rebuild it here, e.g. with "
+                             f"{os.path.relpath(binary, self.unzip_dir)}); rebuild it here, e.g. with "
                              "'fmpy compile' when it carries its sources")
         self.variables = {v.name: v for v in md.modelVariables}
         # outputs without direct feedthrough: ModelStructure dependencies list no input
@@ -101,6 +101,14 @@ class ExtractedFMU:
         for u in md.outputs:
             if u.dependencies is not None and not any(id(d) in inputs for d in u.dependencies):
                 self.no_feedthrough.add(u.variable.name)
+
+    def binary_path(self):
+        """The binary of this machine: binaries/linux64/... (FMI 2.0), binaries/x86_64-linux/... (3.0)."""
+        import fmpy
+
+        if self.fmi_version == 3:
+            return binary_path(self)
+        return os.path.join(self.unzip_dir, "binaries", fmpy.platform, self.identifier + fmpy.sharedLibraryExtension)
 
     def cut_cost(self, output):
         """Price of reading this output one communication step late (see
@@ -121,14 +129,19 @@ class ExtractedFMU:
             raise ValueError(
                 f"unknown variable '{instance}.{name}': {self.identifier} has no variable "
                 f"'{name}'{hint}")
-        if v.type not in ("Real", "Integer", "Boolean", "Enumeration"):
+        if vtype(v) not in ("Real", "Integer", "Boolean"):
             raise ValueError(f"'{instance}.{name}': {v.type} variables are not supported")
+        if getattr(v, "dimensions", None):
+            raise ValueError(f"'{instance}.{name}': an FMI 3.0 array variable; the master moves scalars only "
+                             "(give the array's start values in the FMU, or use its FMI 2.0 build, whose "
+                             f"elements are scalars {name}[1], ...)")
         return v
 
     def recordable_outputs(self):
         """Names of the outputs a result records by default."""
         return [v.name for v in self.md.modelVariables
-                if v.causality == "output" and vtype(v) in ("Real", "Integer", "Boolean")]
+                if v.causality == "output" and vtype(v) in ("Real", "Integer", "Boolean")
+                and not getattr(v, "dimensions", None)]
 
 
 # the fmi2 functions the master calls: name -> (restype, argtypes after the component)
@@ -158,14 +171,7 @@ DoStepFunction = CFUNCTYPE(c_int, c_void_p, c_double, c_double, c_int)
 
 def _load_binary(model):
     """ctypes handle of the FMU's shared library and its fmi2 functions with prototypes."""
-    import fmpy
-    path = os.path.join(model.unzip_dir, "binaries", fmpy.platform,
-                        model.identifier + fmpy.sharedLibraryExtension)
-    if sys.platform == "win32":  # its DLL dependencies may sit next to it
-        with os.add_dll_directory(os.path.dirname(path)):
-            lib = ctypes.CDLL(path)
-    else:
-        lib = ctypes.CDLL(path)
+    lib = load_library(model.binary_path())
     fns = {}
     for name, (restype, args) in _PROTOTYPES.items():
         try:
@@ -203,14 +209,6 @@ class Instance:
     """
 
     def __init__(self, name, model, intercept=None, debug_logging=False):
-        from fmpy import calloc, free
-        from fmpy.fmi2 import (
-            fmi2CallbackAllocateMemoryTYPE,
-            fmi2CallbackFreeMemoryTYPE,
-            fmi2CallbackFunctions,
-            fmi2CallbackLoggerTYPE,
-        )
-
         self.name = name
         self.model = model
         self.log = collections.deque(maxlen=200)
@@ -218,7 +216,21 @@ class Instance:
         self.last_status = OK
         self.component = None
         self.states = None
-        self._lib, f = _load_binary(model)
+        # by default log warnings and errors only: the categories the FMU declares whose
+        # name says so (debug_logging=True: every category)
+        cats = [c.name for c in model.md.logCategories
+                if "warn" in c.name.lower() or "error" in c.name.lower()]
+        logging_on = bool(debug_logging or cats)
+        if model.fmi_version == 3:
+            self._lib, f, component, self._callbacks = bind_fmi3(name, model, self.log, logging_on)
+            instantiate = "fmi3InstantiateCoSimulation"
+        else:
+            self._lib, f = _load_binary(model)
+            component = self._instantiate2(f, logging_on)
+            instantiate = "fmi2Instantiate"
+        if not component:
+            _unload(self._lib)
+            raise FMUError(name, instantiate, ERROR, log=self.log, hint="the FMU returned NULL")
         self.fns = f
         if intercept is None:
             self.doStep = f["fmi2DoStep"]
@@ -230,6 +242,22 @@ class Instance:
                         "Boolean": f["fmi2SetBoolean"]}
         self.getters = {"Real": f["fmi2GetReal"], "Integer": f["fmi2GetInteger"],
                         "Boolean": f["fmi2GetBoolean"]}
+        self.component = component
+        _OPEN.add(id(self))
+        if cats and not debug_logging:
+            arr = (c_char_p * len(cats))(*[c.encode() for c in cats])
+            self.fns["fmi2SetDebugLogging"](self.component, 1, len(cats), arr)
+
+    def _instantiate2(self, f, logging_on):
+        """fmi2Instantiate with this instance's logger; the component or None."""
+        from fmpy import calloc, free
+        from fmpy.fmi2 import (
+            fmi2CallbackAllocateMemoryTYPE,
+            fmi2CallbackFreeMemoryTYPE,
+            fmi2CallbackFunctions,
+            fmi2CallbackLoggerTYPE,
+        )
+
         log = self.log
 
         def logger(env, instance_name, status, category, message):
@@ -247,24 +275,9 @@ class Instance:
         cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
         self._callbacks = (cb, logger)
-        # by default log warnings and errors only: the categories the FMU declares whose
-        # name says so (debug_logging=True: every category)
-        cats = [c.name for c in model.md.logCategories
-                if "warn" in c.name.lower() or "error" in c.name.lower()]
-        resources = pathlib.Path(model.unzip_dir, "resources").as_uri()
-        component = f["fmi2Instantiate"](name.encode("utf-8"), _CO_SIMULATION,
-                                         model.md.guid.encode("utf-8"),
-                                         resources.encode("utf-8"), ctypes.addressof(cb),
-                                         0, int(bool(debug_logging or cats)))
-        if not component:
-            _unload(self._lib)
-            raise FMUError(name, "fmi2Instantiate", ERROR, log=self.log,
-                           hint="the FMU returned NULL")
-        self.component = component
-        _OPEN.add(id(self))
-        if cats and not debug_logging:
-            arr = (c_char_p * len(cats))(*[c.encode() for c in cats])
-            self.fns["fmi2SetDebugLogging"](self.component, 1, len(cats), arr)
+        resources = pathlib.Path(self.model.unzip_dir, "resources").as_uri()
+        return f["fmi2Instantiate"](self.name.encode("utf-8"), _CO_SIMULATION, self.model.md.guid.encode("utf-8"),
+                                    resources.encode("utf-8"), ctypes.addressof(cb), 0, int(logging_on))
 
     @property
     def do_step_address(self):

@@ -1,4 +1,5 @@
-"""Build the project's FMI 2.0 co-simulation FMUs from ``fmu_src/``.
+"""Build the project's FMI 2.0 (and, with ``fmi_version=3``, FMI 3.0) co-simulation FMUs
+from ``fmu_src/``; the FMI 3.0 variant is described in docs/fmi3.md (`description3`).
 
 Every folder ``fmu_src/<Id>/`` holding a ``model.c`` is one FMU. Its binaries are
 compiled from the shared C core and glue (``fmu_src/sources/*.c``) plus the model's own
@@ -31,7 +32,7 @@ setup.py), `compiler` (``$CC`` and zig), `platforms`, `table` (the table reader)
 `documentation` (the HTML, with the shared text ``interface.html``), `metadata`
 (version, license, model sections), `archive` (zip and stamp), `builder`.
 """
-from .builder import build_fmu, build_fmus
+from .builder import build_fmu, build_fmus, version_folders
 from .description import LOG_CATEGORIES, model_description_xml
 from .platforms import PLATFORMS, native_platform, resolve_platforms
 from .sources import fmi_include_dir, fmu_src_dir, model_ids
@@ -53,4 +54,5 @@ __all__ = [
     "native_platform",
     "read_model",
     "resolve_platforms",
+    "version_folders",
 ]

@@ -86,10 +86,10 @@ def _controller_step_limit(fmu_path: Path) -> "float | None":
         shutil.rmtree(unzipped, ignore_errors=True)
 
 
-def build_actuator_fmus(params: ActuatorParameters, out_dir: "str | os.PathLike"
+def build_actuator_fmus(params: ActuatorParameters, out_dir: "str | os.PathLike", fmi_version: int = 2
                         ) -> Dict[str, Path]:
-    """Build AspiActuator.fmu and AspiController.fmu into ``out_dir`` with the defaults of
-    ``params`` (module docstring). Returns {model id: path}.
+    """Build AspiActuator.fmu and AspiController.fmu (FMI ``fmi_version``, 2 or 3) into
+    ``out_dir`` with the defaults of ``params`` (module docstring). Returns {model id: path}.
 
     The DefaultExperiment step is params.default_step() (tau / 20, rounded down to 1, 2 or
     5 times a power of ten), lowered to the same rounding of the controller's derived
@@ -115,5 +115,5 @@ def build_actuator_fmus(params: ActuatorParameters, out_dir: "str | os.PathLike"
             fragment = staged / model_id / "documentation.html"
             old = fragment.read_text(encoding="utf-8") if fragment.is_file() else ""
             fragment.write_text(old + section, encoding="utf-8")
-        return {m: build_fmu(m, out_dir, force=True, update_sources=False, src=staged)
+        return {m: build_fmu(m, out_dir, force=True, update_sources=False, src=staged, fmi_version=fmi_version)
                 for m in ids}

@@ -11,13 +11,22 @@ from .archive import build_digest, zip_add
 from .compiler import native_compiler
 from .dependencies import initial_dependencies
 from .description import model_description_xml
+from .description3 import build_description_xml, model_description3_xml
 from .documentation import LICENSE_FILE, documentation_html
 from .metadata import license_text, model_doc_path, repo_file
 from .platforms import Platform, resolve_platforms
 from .sources import c_sources, fmu_src_dir, include_dirs, model_ids, source_files
 from .table import build_table_reader, read_model
 
-__all__ = ["build_fmu", "build_fmus"]
+__all__ = ["build_fmu", "build_fmus", "version_folders"]
+
+
+def version_folders(out: str | os.PathLike, fmi_version: str | int) -> dict[int, Path]:
+    """FMI version -> output folder of a ``--fmi-version`` choice: ``2`` or ``3`` is
+    ``out`` itself, ``both`` is ``out/fmi2`` and ``out/fmi3``."""
+    if str(fmi_version) == "both":
+        return {2: Path(out) / "fmi2", 3: Path(out) / "fmi3"}
+    return {int(fmi_version): Path(out)}
 
 
 def _toolchains(platforms: list[Platform]) -> list[str]:
@@ -29,7 +38,7 @@ def _toolchains(platforms: list[Platform]) -> list[str]:
 
 def build_fmu(model_id: str, out_dir: str | os.PathLike = "build/fmus", force: bool = False,
               update_sources: bool = False, src: Path | None = None,
-              platforms: str | list[str] = "native") -> Path:
+              platforms: str | list[str] = "native", fmi_version: int = 2) -> Path:
     """Builds one FMU (see `build_fmus`); writes only into `out_dir` unless `update_sources`.
 
     Returns
@@ -42,16 +51,19 @@ def build_fmu(model_id: str, out_dir: str | os.PathLike = "build/fmus", force: b
     if not (model_dir / "model.c").is_file():
         raise RuntimeError(f"no model {model_id!r}: {model_dir / 'model.c'} does not exist "
                            f"(models: {', '.join(model_ids(src)) or 'none'})")
-    targets = resolve_platforms(platforms)
+    if fmi_version not in (2, 3):
+        raise ValueError(f"fmi_version = {fmi_version!r}: use 2 or 3")
+    targets = resolve_platforms(platforms, fmi_version)
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     fmu_path = out_dir / f"{model_id}.fmu"
     stamp = out_dir / f".{model_id}.stamp"
-    files = source_files(src, model_id)
+    files = source_files(src, model_id, fmi_version)
     fragment_path = model_dir / "documentation.html"
     package_files = [repo_file("LICENSE"), model_doc_path(),
                      Path(__file__).resolve().parent.parent / "_version.py"]
-    digest = build_digest(model_id, files, [fragment_path] + package_files, _toolchains(targets))
+    digest = build_digest(model_id, files, [fragment_path] + package_files,
+                          [f"FMI {fmi_version}.0"] + _toolchains(targets))
     if not (force or update_sources) and fmu_path.is_file() and stamp.is_file() \
             and stamp.read_text().strip() == digest:
         return fmu_path
@@ -63,16 +75,26 @@ def build_fmu(model_id: str, out_dir: str | os.PathLike = "build/fmus", force: b
         if info.identifier != model_id:
             raise RuntimeError(f"fmu_src/{model_id}/model.c declares modelIdentifier {info.identifier!r}; "
                                f"it must equal its folder name {model_id!r}")
-        xml = model_description_xml(info, [p.name for p in files], initial_dependencies(reader, info))
+        compiled = c_sources(src, model_id, fmi_version)
+        extra_sources = {}
+        if fmi_version == 3:
+            xml = model_description3_xml(info, initial_dependencies(reader, info))
+            extra_sources["buildDescription.xml"] = build_description_xml(model_id, [p.name for p in compiled])
+        else:
+            xml = model_description_xml(info, [p.name for p in files], initial_dependencies(reader, info))
         fragment = fragment_path.read_text(encoding="utf-8") if fragment_path.is_file() else ""
         doc = documentation_html(info, fragment)
         if update_sources:
-            _write_committed_description(model_dir / "modelDescription.xml", xml)
+            committed = model_dir / "fmi3" if fmi_version == 3 else model_dir
+            committed.mkdir(exist_ok=True)
+            for name, text in {"modelDescription.xml": xml, **extra_sources}.items():
+                _write_committed_description(committed / name, text)
         binaries = {}
         for target in targets:
             lib = tmp / target.name / f"{model_id}{target.suffix}"
             lib.parent.mkdir()
-            target.build(c_sources(src, model_id), include_dirs(src, model_id), lib, f"{model_id} for {target.name}")
+            target.build(compiled, include_dirs(src, model_id, fmi_version), lib,
+                         f"{model_id} (FMI {fmi_version}.0) for {target.name}")
             binaries[f"binaries/{target.name}/{lib.name}"] = lib
         tmp_fmu = tmp / f"{model_id}.fmu"
         with zipfile.ZipFile(tmp_fmu, "w") as zf:
@@ -81,6 +103,8 @@ def build_fmu(model_id: str, out_dir: str | os.PathLike = "build/fmus", force: b
                 zip_add(zf, name, lib.read_bytes(), 0o755)
             for p in files:
                 zip_add(zf, f"sources/{p.name}", p.read_bytes())
+            for name, text in extra_sources.items():
+                zip_add(zf, f"sources/{name}", text.encode("utf-8"))
             zip_add(zf, "documentation/index.html", doc.encode("utf-8"))
             zip_add(zf, LICENSE_FILE, license_text().encode("utf-8"))
         shutil.move(str(tmp_fmu), str(fmu_path))
@@ -96,7 +120,8 @@ def _write_committed_description(path: Path, xml: str) -> None:
 
 
 def build_fmus(out_dir: str | os.PathLike = "build/fmus", ids: list[str] | None = None, force: bool = False,
-               update_sources: bool = False, platforms: str | list[str] = "native") -> dict[str, Path]:
+               update_sources: bool = False, platforms: str | list[str] = "native",
+               fmi_version: int = 2) -> dict[str, Path]:
     """Builds the FMUs ``<out_dir>/<Id>.fmu`` of every model in ``fmu_src`` (or of ``ids``).
 
     Parameters
@@ -115,6 +140,11 @@ def build_fmus(out_dir: str | os.PathLike = "build/fmus", ids: list[str] | None 
         ``"native"`` (the host's platform with ``$CC``, default), ``"all"`` (linux64,
         win64 and darwin64 with the Zig toolchain), or platform names
         (`aspifmu.fmubuild.platforms.PLATFORMS`), as a list or separated by commas.
+    fmi_version : int
+        2 (default) or 3: FMI 2.0 or FMI 3.0 co-simulation FMUs of the same sources
+        (FMI 3.0: binaries for x86_64-linux, x86_64-windows, x86_64-darwin and
+        aarch64-darwin with ``"all"``; its committed description is
+        ``fmu_src/<Id>/fmi3/modelDescription.xml``).
 
     Returns
     -------
@@ -132,5 +162,6 @@ def build_fmus(out_dir: str | os.PathLike = "build/fmus", ids: list[str] | None 
     ids = model_ids(src) if ids is None else list(ids)
     if not ids:
         raise RuntimeError(f"no models found in {src} (expected {src}/<Id>/model.c)")
-    return {i: build_fmu(i, out_dir, force=force, update_sources=update_sources, src=src, platforms=platforms)
+    return {i: build_fmu(i, out_dir, force=force, update_sources=update_sources, src=src, platforms=platforms,
+                         fmi_version=fmi_version)
             for i in ids}

@@ -7,7 +7,7 @@ from .metadata import LICENSE_ID, copyright_notice, package_version
 from .table import ModelInfo
 from .units import BASE_ORDER, unit_definition
 
-__all__ = ["LOG_CATEGORIES", "format_real", "model_description_xml"]
+__all__ = ["LOG_CATEGORIES", "format_real", "header_lines", "model_description_xml", "unit_definition_lines"]
 
 LOG_CATEGORIES = [
     ("logEvents", "informational messages (instantiation, initialization)"),
@@ -20,6 +20,33 @@ LOG_CATEGORIES = [
 def format_real(x: float) -> str:
     """A Real as written in the XML and the documentation: the shortest round-trip repr."""
     return repr(float(x))
+
+
+def unit_definition_lines(units: set[str]) -> list[str]:
+    """``<UnitDefinitions>`` of ``units`` in SI base units (the same in FMI 2.0 and 3.0);
+    no lines for no units."""
+    if not units:
+        return []
+    lines = ["  <UnitDefinitions>"]
+    for unit in sorted(units):
+        exps, factor = unit_definition(unit)  # type: ignore[misc]
+        attrs = " ".join(f'{k}="{exps[k]}"' for k in BASE_ORDER if k in exps)
+        if factor != 1.0:
+            attrs += f' factor="{format_real(factor)}"'
+        lines.append(f"    <Unit name={quoteattr(unit)}><BaseUnit {attrs.strip()}/></Unit>")
+    return lines + ["  </UnitDefinitions>"]
+
+
+def header_lines(info: ModelInfo, units: set[str]) -> list[str]:
+    """``<UnitDefinitions>`` of ``units``, ``<LogCategories>`` and ``<DefaultExperiment>``:
+    the elements between the interface and the variables, alike in FMI 2.0 and 3.0."""
+    q = quoteattr
+    lines = unit_definition_lines(units) + ["  <LogCategories>"]
+    lines += [f"    <Category name={q(n)} description={q(d)}/>" for n, d in LOG_CATEGORIES]
+    lines.append("  </LogCategories>")
+    lines.append(f'  <DefaultExperiment startTime="0.0" stopTime="{format_real(info.default_stop)}" '
+                 f'stepSize="{format_real(info.default_step)}"/>')
+    return lines
 
 
 def model_description_xml(info: ModelInfo, source_files: list[str],
@@ -56,21 +83,7 @@ def model_description_xml(info: ModelInfo, source_files: list[str],
     ]
     lines += [f"      <File name={q(name)}/>" for name in source_files if name.endswith(".c")]
     lines += ["    </SourceFiles>", "  </CoSimulation>"]
-    units = sorted({v.unit for v in info.variables if v.unit})
-    if units:
-        lines.append("  <UnitDefinitions>")
-        for unit in units:
-            exps, factor = unit_definition(unit)  # type: ignore[misc]
-            attrs = " ".join(f'{k}="{exps[k]}"' for k in BASE_ORDER if k in exps)
-            if factor != 1.0:
-                attrs += f' factor="{format_real(factor)}"'
-            lines.append(f"    <Unit name={q(unit)}><BaseUnit {attrs.strip()}/></Unit>")
-        lines.append("  </UnitDefinitions>")
-    lines.append("  <LogCategories>")
-    lines += [f"    <Category name={q(n)} description={q(d)}/>" for n, d in LOG_CATEGORIES]
-    lines.append("  </LogCategories>")
-    lines.append(f'  <DefaultExperiment startTime="0.0" stopTime="{format_real(info.default_stop)}" '
-                 f'stepSize="{format_real(info.default_step)}"/>')
+    lines += header_lines(info, {v.unit for v in info.variables if v.unit})
     lines.append("  <ModelVariables>")
     for i, v in enumerate(info.variables, start=1):
         attrs = f"name={q(v.name)} valueReference=\"{v.vr}\" description={q(v.description)} " \

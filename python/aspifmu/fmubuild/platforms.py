@@ -24,7 +24,7 @@ from pathlib import Path
 
 from .compiler import Compiler, native_compiler, zig_compiler
 
-__all__ = ["PLATFORMS", "Platform", "native_platform", "resolve_platforms"]
+__all__ = ["PLATFORMS", "PLATFORMS3", "Platform", "native_platform", "resolve_platforms"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -65,10 +65,27 @@ PLATFORMS = {
 }
 
 
-def native_platform() -> Platform | None:
+# FMI 3.0's binaries/ folders, <architecture>-<system>: darwin has one folder (and one
+# slice) per architecture. An FMI 2.0 name stands for its FMI 3.0 counterparts.
+PLATFORMS3 = {
+    "x86_64-linux": Platform("x86_64-linux", ".so", ("x86_64-linux-gnu.2.17",)),
+    "x86_64-windows": Platform("x86_64-windows", ".dll", ("x86_64-windows-gnu",)),
+    "x86_64-darwin": Platform("x86_64-darwin", ".dylib", ("x86_64-macos.11.0",)),
+    "aarch64-darwin": Platform("aarch64-darwin", ".dylib", ("aarch64-macos.11.0",)),
+}
+_FMI3_NAMES = {"linux64": ["x86_64-linux"], "win64": ["x86_64-windows"],
+               "darwin64": ["x86_64-darwin", "aarch64-darwin"]}
+
+
+def native_platform(fmi_version: int = 2) -> Platform | None:
     """The host's platform built with its own compiler, or None where FMI 2.0 names no
-    ``binaries/`` folder (e.g. Linux on aarch64)."""
+    ``binaries/`` folder (e.g. Linux on aarch64; FMI 3.0 names one for every machine)."""
     machine = _platform.machine().lower()
+    if fmi_version == 3:
+        arch = {"amd64": "x86_64", "x64": "x86_64", "arm64": "aarch64"}.get(machine, machine)
+        system = {"darwin": "darwin", "win32": "windows"}.get(sys.platform, "linux")
+        suffix = {"darwin": ".dylib", "windows": ".dll"}.get(system, ".so")
+        return Platform(f"{arch}-{system}", suffix, (), native=True)
     if sys.platform.startswith("linux") and machine in ("x86_64", "amd64"):
         name = "linux64"
     elif sys.platform == "win32" and machine in ("amd64", "x86_64"):
@@ -80,9 +97,11 @@ def native_platform() -> Platform | None:
     return dataclasses.replace(PLATFORMS[name], native=True)
 
 
-def resolve_platforms(spec: str | list[str] | tuple[str, ...] = "native") -> list[Platform]:
+def resolve_platforms(spec: str | list[str] | tuple[str, ...] = "native", fmi_version: int = 2) -> list[Platform]:
     """The platforms named by ``spec``: ``"native"``, ``"all"``, or platform names
-    (a list, or one string separated by commas).
+    (a list, or one string separated by commas), as FMI ``fmi_version`` names their
+    folders (for FMI 3.0 an FMI 2.0 name stands for its counterparts: darwin64 is
+    x86_64-darwin and aarch64-darwin).
 
     Raises
     ------
@@ -90,17 +109,20 @@ def resolve_platforms(spec: str | list[str] | tuple[str, ...] = "native") -> lis
         For an unknown name.
     """
     names = [s.strip() for s in spec.split(",")] if isinstance(spec, str) else list(spec)
+    table = PLATFORMS3 if fmi_version == 3 else PLATFORMS
     result: list[Platform] = []
     for name in names:
         if name == "native":
-            nat = native_platform()
+            nat = native_platform(fmi_version)
             chosen = [nat] if nat is not None else []
         elif name == "all":
-            chosen = list(PLATFORMS.values())
-        elif name in PLATFORMS:
-            chosen = [PLATFORMS[name]]
+            chosen = list(table.values())
+        elif name in table:
+            chosen = [table[name]]
+        elif fmi_version == 3 and name in _FMI3_NAMES:
+            chosen = [PLATFORMS3[n] for n in _FMI3_NAMES[name]]
         else:
-            raise ValueError(f"unknown platform {name!r}: use native, all or one of {', '.join(PLATFORMS)}")
+            raise ValueError(f"unknown platform {name!r}: use native, all or one of {', '.join(table)}")
         result += [p for p in chosen if p.name not in {q.name for q in result}]
     return result
 
