@@ -1,8 +1,8 @@
 """The saturation bound R1 fitted when the data saturate (docs/parameter-file.md,
 "The saturation bound R1").
 
-The model's shift part saturates, H = R1 sat(S / R1) with S = sum q Psi + g (docs/model.md
-§2). With R1 = 100 um (the paper's, kept by identify) it never acts on an actuator of a
+The model's shift part saturates, H = R1 sat(S / R1) with S = sum q Psi + g
+(docs/model.md §2). With R1 = 100 um (the paper's, kept by identify) it never acts on an actuator of a
 few tens of um. For a fixed R1 the fit is a non-negative least-squares problem once it
 is known which samples saturate: there H contributes the constant +-R1 and its columns
 drop out. ``fit_R1`` alternates the two (samples with ``|S| >= R1`` from the weights, the
