@@ -21,6 +21,13 @@ controller's DefaultExperiment step and stop time.
 result would exceed 10 million rows or 2^30 bytes (aspifmu.cosim.master.MAX_OUTPUT_ROWS,
 MAX_OUTPUT_BYTES) is refused before it starts, with the rows, the size and an interval
 that fits, unless --allow-large-output.
+
+--plant-fmu MY.fmu closes the loop around your own plant model instead of the twin: any
+FMI 2.0 co-simulation FMU with a Real input for the current (--plant-input, default v,
+in A) and a Real output for the displacement (--plant-output, default x, in um), run on
+its own start values; the options that parameterise the twin (--plant-params, --tau,
+--weight-scale, --noise, --resolution, --seed) are refused with it, --params then
+applies to the controller alone (docs/validate.md).
 """
 
 from __future__ import annotations
@@ -58,6 +65,14 @@ def add_parser(subparsers):
     s.add_argument("--fmus", default=None,
                    help="use AspiActuator.fmu and AspiController.fmu in this folder as they "
                    "are (e.g. from aspifmu build --params) and set only what is asked")
+    s.add_argument("--plant-fmu", default=None, metavar="MY.fmu",
+                   help="close the loop around this co-simulation FMU (your plant model) "
+                   "instead of the twin AspiActuator (docs/validate.md)")
+    s.add_argument("--plant-input", default="v", metavar="NAME",
+                   help="with --plant-fmu: its Real input for the current in A (default v)")
+    s.add_argument("--plant-output", default="x", metavar="NAME",
+                   help="with --plant-fmu: its Real output for the displacement in um "
+                   "(default x)")
     s.add_argument("--mode", type=int, choices=(0, 1, 2), default=None,
                    help="controller mode: 0 compensator only, 1 adaptive control (default), "
                    "2 inverse + feedforward + PI baseline")
@@ -127,12 +142,24 @@ def _setup(args):
     from ..paramfile import ActuatorParameters
     from ..reference import Sine
 
+    if not args.plant_fmu and (args.plant_input, args.plant_output) != ("v", "x"):
+        raise ValueError("--plant-input/--plant-output: name the ports of --plant-fmu; give "
+                         "it too")
+    if args.plant_fmu:
+        given = [flag for key, flag in _TWIN_OPTIONS.items() if getattr(args, key) is not None]
+        if args.weight_scale != 1.0:
+            given.append("--weight-scale")
+        if given:
+            raise ValueError(f"{', '.join(given)}: set the twin AspiActuator, not --plant-fmu "
+                             "(which runs on its own start values); drop them")
     prebuilt = args.fmus is not None
     if prebuilt:
         from fmpy import read_model_description
         folder = Path(args.fmus)
         fmus = {m: str(folder / f"{m}.fmu") for m in ("AspiActuator", "AspiController")}
-        for path in fmus.values():
+        for model_id, path in fmus.items():
+            if args.plant_fmu and model_id == "AspiActuator":
+                continue
             if not Path(path).is_file():
                 raise ValueError(f"--fmus {folder}: no {Path(path).name} there "
                                  "(aspifmu build --params ... --out DIR makes both)")
@@ -178,7 +205,40 @@ def _setup(args):
             freq = 1.0 / (2 * math.pi) if mode != 0 else 1.0
         amplitude = PAPER_RUN["amplitude"] if args.amplitude is None else args.amplitude
         reference = Sine(amplitude, 2 * math.pi * freq)
+    if args.plant_fmu:
+        fmus, plant = _own_plant(args, fmus, ctrl)
     return fmus, plant, ctrl, reference, run["stop_time"], run["step"], algorithm, mode
+
+
+_TWIN_OPTIONS = {"plant_params": "--plant-params", "tau": "--tau", "noise": "--noise",
+                 "resolution": "--resolution", "seed": "--seed"}
+
+
+def _own_plant(args, fmus, ctrl):
+    """(fmus with --plant-fmu as the plant, its start values: none) after checking that
+    the FMU has the ports the loop connects."""
+    from fmpy import read_model_description
+
+    path = Path(args.plant_fmu)
+    if not path.is_file():
+        raise ValueError(f"--plant-fmu {path}: no such file")
+    try:
+        md = read_model_description(str(path))
+    except Exception as exc:  # fmpy raises several kinds on a file that is no FMU
+        raise ValueError(f"--plant-fmu {path}: not a readable FMU ({exc})") from None
+    if md.coSimulation is None:
+        raise ValueError(f"--plant-fmu {path}: not a co-simulation FMU (export it for "
+                         "co-simulation)")
+    for flag, name, causality in (("--plant-input", args.plant_input, "input"),
+                                  ("--plant-output", args.plant_output, "output")):
+        reals = [v.name for v in md.modelVariables
+                 if v.causality == causality and v.type == "Real"]
+        if name not in reals:
+            raise ValueError(f"{flag} {name}: {path.name} has no Real {causality} of that "
+                             f"name (its Real {causality}s: {', '.join(reals) or 'none'})")
+    if args.x0 is None:
+        ctrl.pop("x", None)   # the plant starts where its own start values put it
+    return {**fmus, "AspiActuator": str(path)}, {}
 
 
 def _too_large(exc, stop, step):
@@ -223,6 +283,7 @@ def run(args):
                               progress=True if args.progress else None,
                               realtime=args.realtime, stats=stats, spin=args.spin,
                               output_interval=args.output_interval,
+                              plant_ports=(args.plant_input, args.plant_output),
                               allow_large_output=args.allow_large_output)
     except OutputTooLarge as exc:
         raise ValueError(_too_large(exc, stop, step)) from None
@@ -231,8 +292,11 @@ def run(args):
     window = min(5.0, stop)
     late = track["time"] >= stop - window - 0.5 * step * every
     # Jacobi pairs each u with the u_d of the row before, which thinning does not record
-    residual = (f"{np.max(np.abs(compensation_error(res, algorithm))):.3g} um"
-                if every == 1 or algorithm == "gauss-seidel" else "n/a (thinned Jacobi)")
+    if "plant.u" not in res.dtype.names:
+        residual = "n/a (the plant has no output u)"
+    else:
+        residual = (f"{np.max(np.abs(compensation_error(res, algorithm))):.3g} um"
+                    if every == 1 or algorithm == "gauss-seidel" else "n/a (thinned Jacobi)")
     resets = (f", funnel resets: {int(res['controller.funnelResets'][-1])}"
               if "controller.funnelResets" in res.dtype.names else "")
     thinned = f", a row every {every} steps" if every > 1 else ""

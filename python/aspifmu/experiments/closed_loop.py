@@ -72,16 +72,19 @@ def closed_loop(fmus, stop_time=45.0, step=1e-3, tau=0.1, x0=1.8, controller_par
 
 def run_loop(fmus, controller_start, plant_start, reference, stop_time, step,
              algorithm="gauss-seidel", progress=None, realtime=False, stats=None,
-             **simulate_options):
+             plant_ports=("v", "x"), **simulate_options):
     """The loop of closed_loop() with exactly the given start values (an empty dict
     sets none: the FMUs run on their defaults). reference: an aspifmu.reference object;
-    simulate_options: more keywords of ``aspifmu.cosim.simulate`` (e.g. ``spin``).
-    Returns (cosim result, tracking array on the sample grid)."""
+    plant_ports: the plant's current input and displacement output (another plant FMU
+    than AspiActuator may call them otherwise; its ``u``, when it has none, is NaN in
+    the tracking array); simulate_options: more keywords of ``aspifmu.cosim.simulate``
+    (e.g. ``spin``). Returns (cosim result, tracking array on the sample grid)."""
+    v_in, x_out = plant_ports
     instances = [("controller", CONTROLLER, dict(controller_start)),
                  ("plant", ACTUATOR, dict(plant_start))]
     with open_system(fmus, instances) as system:
-        system.connect("plant.x", "controller.x")
-        system.connect("controller.v", "plant.v")
+        system.connect(f"plant.{x_out}", "controller.x")
+        system.connect("controller.v", f"plant.{v_in}")
         system.set_input("controller.xd", reference.xd)
         system.set_input("controller.dxd", reference.dxd)
         res = simulate(system, stop_time, step, algorithm=algorithm, progress=progress,
@@ -93,13 +96,14 @@ def run_loop(fmus, controller_start, plant_start, reference, stop_time, step,
         ("u", float), ("inFunnel", bool), ("zetaHat", float), ("aHat", float),
         ("DHat", float)])
     track["time"] = t[:-1]
-    track["x"] = res["plant.x"][:-1]
+    track["x"] = res[f"plant.{x_out}"][:-1]
     track["xd"] = reference.xd(t[:-1])
     track["e"] = track["x"] - track["xd"]
     for name in ("funnelLow", "funnelUp", "rho", "v", "inFunnel", "zetaHat", "aHat", "DHat"):
         track[name] = res[f"controller.{name}"][1:]
     track["e_controller"] = res["controller.e"][1:]
-    track["u"] = res["plant.u"][1:]  # Pi[v_k], held over [t_k, t_k+1)
+    # Pi[v_k], held over [t_k, t_k+1)
+    track["u"] = res["plant.u"][1:] if "plant.u" in res.dtype.names else np.nan
     return res, track
 
 

@@ -12,7 +12,8 @@ same actuator, and no importer has to set a start value:
 * AspiController: the same model, tauModel = tau and the current limits
   ``params.current_limits()``;
 * both: DefaultExperiment step ``params.default_step()``, or less to lie inside the
-  controller's derived step limits (build_actuator_fmus), GUIDs of their own.
+  controller's derived step limits (build_actuator_fmus), GUIDs of their own. A step
+  below the data's sample time comes with a warning that says why.
 """
 from __future__ import annotations
 
@@ -21,6 +22,7 @@ import html
 import os
 import shutil
 import tempfile
+import warnings
 from pathlib import Path
 from typing import Dict
 
@@ -106,9 +108,16 @@ def build_actuator_fmus(params: ActuatorParameters, out_dir: "str | os.PathLike"
         probe = build_fmu("AspiController", Path(tmp) / "probe", force=True,
                           update_sources=False, src=staged)
         limit = _controller_step_limit(probe)
+        note = params.step_note()
         if limit is not None and limit < d.step:
             d = dataclasses.replace(d, step=nice_step(limit))
             header.write_text(defaults_header(d), encoding="utf-8")
+            if params.sample_time is not None and d.step < params.sample_time:
+                note = (f"default step {d.step:g} s is below the data's sample time "
+                        f"{params.sample_time:g} s: the controller's derived step limit "
+                        f"for these defaults is {limit:.3g} s (stepLimit, docs/timescale.md)")
+        if note:
+            warnings.warn(note, stacklevel=2)
         section = _parameter_section(params, d)
         ids = [m for m in model_ids(staged) if m in PAPER.guids]  # the two the header serves
         for model_id in ids:
