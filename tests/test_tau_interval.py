@@ -105,3 +105,21 @@ def test_default_step_below_the_sample_time_only_with_a_reason():
     assert "rounds" in stuck.step_note()
     coarse = _params(sample_time=1e-4)
     assert coarse.default_step() == 2e-4 and coarse.step_note() is None
+
+
+def test_several_records_and_a_given_x0_get_an_interval_too(signal):
+    """The prewhitened search and the profile run record by record (aspifmu.records),
+    and with x0 given as with x0 identified."""
+    plant = random_threshold_aspi(2)
+    half = signal.v.size // 2
+    parts = [signal.v[:half], signal.v[half:]]
+    xs = [measure(plant, v, DT, TAU, seed=k) for k, v in enumerate(parts)]
+    s = structure_for_range(-6.0, 6.0)
+    _est, rep = identify(parts, xs, np.array(s.r), np.array(s.c), dt=DT)
+    lo, hi = rep.tau_interval
+    assert rep.tau_prewhitening > 0.5 and lo <= TAU <= hi and rep.tau_identifiable
+    assert rep.tau == pytest.approx(TAU, rel=0.05)
+    x = measure(plant, signal.v, DT, TAU, seed=3)
+    _est, given = identify(signal.v, x, np.array(s.r), np.array(s.c), dt=DT, x0=0.0)
+    lo, hi = given.tau_interval
+    assert lo <= TAU <= hi and given.tau == pytest.approx(TAU, rel=0.05)
