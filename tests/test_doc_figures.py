@@ -37,18 +37,18 @@ def test_deterministic_blocks_are_a_fresh_run(fmus):
                 assert old == fresh[name], f"{f}: {name} is stale; run python tools/doc_figures.py"
 
 
-def test_timing_blocks_are_the_scripts_rendering_of_their_figures():
+def test_measured_blocks_are_the_scripts_rendering_of_their_figures():
+    seen = set()
     for f, text in documents().items():
         for name, old in doc_figures.blocks_in(text):
-            if name != "readme_timing":
+            if name not in doc_figures.TIMINGS:
                 continue
-            m = doc_figures.TIMINGS[name].search(old)
-            assert m, f"{f}: {name} is not the script's sentence: {old}"
-            load, whole, ratio, misses, steps = m.groups()
-            again = doc_figures.readme_timing_text(float(whole), float(ratio) if ratio else None,
-                                                   0 if misses == "none" else int(misses), int(steps.replace(",", "")),
-                                                   float(load))
-            assert again == old
+            parse, render, _compared = doc_figures.TIMINGS[name]
+            figures = parse(old)
+            assert figures, f"{f}: {name} is not the script's text: {old}"
+            assert render(*figures) == old, f"{f}: {name}"
+            seen.add(name)
+    assert seen == set(doc_figures.TIMINGS)
 
 
 def test_the_simulink_table_is_the_issue_20_measurement(fmus):

@@ -6,10 +6,11 @@
     python tools/doc_figures.py --only simulink_table
 
 Deterministic blocks (co-simulation results) must match a fresh run exactly;
-tests/test_doc_figures.py checks them. Timing blocks (``TIMINGS``) depend on the machine and
-its load: ``--check`` re-measures them and accepts a figure within a factor of
-``TIMING_TOLERANCE`` of the quoted one; the test only checks that such a block is the script's
-rendering of its own figures (no timing is asserted by the tests).
+tests/test_doc_figures.py checks them. Measured blocks (``TIMINGS``: timings, which depend on
+the machine and its load, and callgrind's instruction counts, which depend on the compiler):
+``--check`` re-measures them and accepts a figure within a factor of ``TIMING_TOLERANCE`` of
+the quoted one; the test only checks that such a block is the script's rendering of its own
+figures (no timing is asserted by the tests).
 """
 from __future__ import annotations
 
@@ -118,12 +119,90 @@ def baseline_comparison(fmus):
     return baseline.readme_table(result) + "\n\n" + "\n".join("- " + n for n in result.notes) + "\n"
 
 
+def readme_step_budget(fmus):
+    """README.md: instructions per fmi2DoStep in the closed loop (callgrind, tools/step_budget.py)."""
+    import step_budget
+    m = step_budget.measure()
+    return step_budget_table(*(f"{x:,.0f}" for key in STEP_BUDGET_ORDER for x in m[key]))
+
+
+STEP_BUDGET_ORDER = [("AspiActuator", False), ("AspiActuator", True), ("AspiController", False),
+                     ("AspiController", True)]
+
+
+def step_budget_table(*counts):
+    """The README's table from the mean and worst count of each (FMU, sensor) of STEP_BUDGET_ORDER."""
+    a_off, a_off_w, a_on, a_on_w, c_off, c_off_w, c_on, c_on_w = counts
+    return ("| FMU | sensor off: mean / worst | sensor on (0.03553 µm, noise 0.01 µm): mean / worst |\n"
+            "|---|---|---|\n"
+            f"| AspiActuator | {a_off} / {a_off_w} | {a_on} / {a_on_w} |\n"
+            f"| AspiController | {c_off} / {c_off_w} | {c_on} / {c_on_w} |\n")
+
+
+AUDIT_CALLS = 350_000
+
+
+def glue_audit_table(fmus):
+    """docs/fmu-state.md: the strict glue audit (tools/glue_audit.py) at its default size."""
+    import glue_audit
+    calls = glue_audit.audit_calls(list(fmus), AUDIT_CALLS)
+    cells = []
+    for model_id, fmu in fmus.items():
+        p, b, c = glue_audit.audit_parameters(fmu, 300, 200), glue_audit.audit_blobs(fmu), calls[model_id]
+        cells += [model_id, p["cases"], p["refused_at_set"], p["refused_at_init"], p["accepted"], len(p["deferred"]),
+                  len(p["unnamed"]), len(p["own_blob_refused"]), len(b["accepted"]), b["crafted"], c["calls"],
+                  c["violations"], c["own_blobs_ok"]]
+    return glue_audit_text(*map(str, cells))
+
+
+AUDIT_HEAD = ("| FMU | bad-parameter cases | refused at the set / at initialisation / accepted | deferred refusals | "
+              "refusals not naming a variable set | own blobs refused | crafted blobs (unreachable output) accepted | "
+              "strict random calls (violations) | own blobs of those accepted back |\n"
+              "|---|---|---|---|---|---|---|---|---|\n")
+AUDIT_ROW = "| {} | {} | {} / {} / {} | {} | {} | {} | {} of {} | {} ({}) | {} |\n"
+AUDIT_ROW_RE = re.compile(r"^\| (Aspi\w+) \| ([\d,]+) \| ([\d,]+) / ([\d,]+) / ([\d,]+) \| (\d+) \| (\d+) \| (\d+) \| "
+                          r"(\d+) of (\d+) \| ([\d,]+) \((\d+)\) \| ([\d,]+) \|$", re.M)
+
+
+def glue_audit_text(*cells):
+    """The audit's table from 13 cells per FMU (strings): id, cases, refused at the set, at
+    initialisation, accepted, deferred, unnamed, own blobs refused, crafted blobs accepted, crafted,
+    calls, violations, own blobs accepted back."""
+    rows = [cells[i:i + 13] for i in range(0, len(cells), 13)]
+    num = [[int(x.replace(",", "")) for x in r[1:]] for r in rows]
+    text = AUDIT_HEAD + "".join(AUDIT_ROW.format(r[0], *(f"{x:,}" for x in n)) for r, n in zip(rows, num, strict=True))
+    return text + (f"\n{sum(n[9] for n in num):,} random calls in strict mode, {sum(n[10] for n in num)} "
+                   "violations.\n")
+
+
 BLOCKS = {"simulink_table": simulink_table, "openmodelica_expect": openmodelica_expect,
-          "readme_timing": readme_timing, "baseline_comparison": baseline_comparison}
-# a timing block's figures, as readme_timing_text writes them
-TIMINGS = {"readme_timing": re.compile(r"load average ([\d.]+),.*?ran in ([\d.e+-]+) s, about [\d.e+-]+ times "
-                                       r"faster than real time(?:, with the stepping loop within ([\d.e+-]+) times)?"
-                                       r".*? missed (\w+) of its ([\d,]+) deadlines", re.S)}
+          "readme_timing": readme_timing, "readme_step_budget": readme_step_budget,
+          "glue_audit_table": glue_audit_table, "baseline_comparison": baseline_comparison}
+
+
+def _groups(pattern):
+    def parse(text):
+        m = pattern.search(text)
+        return m.groups() if m else None
+    return parse
+
+
+# measured blocks (timings, instruction counts, the audit): how to read their figures back from the
+# text, their text from those figures (strings), and which figures --check compares within the tolerance
+TIMINGS = {
+    "readme_timing": (_groups(re.compile(r"load average ([\d.]+),.*?ran in ([\d.e+-]+) s, about [\d.e+-]+ times "
+                                         r"faster than real time(?:, with the stepping loop within ([\d.e+-]+) "
+                                         r"times)?.*? missed (\w+) of its ([\d,]+) deadlines", re.S)),
+                      lambda load, whole, ratio, misses, steps: readme_timing_text(
+                          float(whole), float(ratio) if ratio else None, 0 if misses == "none" else int(misses),
+                          int(steps.replace(",", "")), float(load)), slice(1, 3)),
+    "readme_step_budget": (_groups(re.compile(r"\| AspiActuator \| ([\d,]+) / ([\d,]+) \| ([\d,]+) / ([\d,]+) \|\n"
+                                              r"\| AspiController \| ([\d,]+) / ([\d,]+) \| ([\d,]+) / ([\d,]+) \|")),
+                           step_budget_table, slice(0, 8)),
+    # deterministic (seeded), but minutes long and moved by any change of the glue
+    "glue_audit_table": (lambda text: tuple(c for m in AUDIT_ROW_RE.finditer(text) for c in m.groups()) or None,
+                         glue_audit_text, slice(0, 0)),
+}
 FILES = ["README.md", *sorted(str(p.relative_to(ROOT)) for p in (ROOT / "docs").rglob("*.md"))]
 
 
@@ -145,12 +224,17 @@ def rewrite(text, fresh):
     return BLOCK.sub(lambda m: m.group(1) + fresh.get(m.group(2), m.group(3)) + m.group(4), text)
 
 
-def _timing_close(old, new, pattern):
-    a, b = pattern.search(old), pattern.search(new)
+def _number(text):
+    return float(text.replace(",", ""))
+
+
+def _timing_close(name, old, new):
+    parse, _render, keep = TIMINGS[name]
+    a, b = parse(old), parse(new)
     if not a or not b:
         return False
-    return all(x is None or y is None or 1 / TIMING_TOLERANCE <= float(x) / float(y) <= TIMING_TOLERANCE
-               for x, y in zip(a.groups()[1:3], b.groups()[1:3], strict=True))
+    return all(x is None or y is None or 1 / TIMING_TOLERANCE <= _number(x) / _number(y) <= TIMING_TOLERANCE
+               for x, y in zip(a[keep], b[keep], strict=True))
 
 
 def main(argv=None) -> int:
@@ -167,7 +251,7 @@ def main(argv=None) -> int:
         for name, old in blocks_in(text):
             if name not in fresh or old == fresh[name]:
                 continue
-            close = name in TIMINGS and _timing_close(old, fresh[name], TIMINGS[name])
+            close = name in TIMINGS and _timing_close(name, old, fresh[name])
             print(f"{f}: block {name} {'within the timing tolerance' if close else 'differs'}:\n"
                   f"--- in the document\n{old}--- now\n{fresh[name]}")
             bad += not close

@@ -41,14 +41,14 @@ def do_step_costs(folder: Path, stem: str) -> list[tuple[str, int]]:
     return out
 
 
-def main() -> int:
-    over = False
+def measure() -> dict:
+    """{(model id, sensor on): (mean, worst)} instructions of fmi2DoStep in the closed loop."""
+    out = {}
     with tempfile.TemporaryDirectory(prefix="aspifmu-budget-") as tmp:
         tmp = Path(tmp)
         act = build_fmu_binary("AspiActuator", tmp / "AspiActuator.so")
         ctrl = build_fmu_binary("AspiController", tmp / "AspiController.so")
         loop = build_host("closed_loop.c", tmp / "closed_loop", ["-O2"], closed_loop=True)
-        print(f"{'FMU':15s} {'sensor':6s} {'mean':>7s} {'worst':>7s} {'budget':>7s}")
         for sensor in (False, True):
             native = subprocess.run([str(loop), str(act), str(ctrl), str(int(sensor)), "none"], capture_output=True,
                                     text=True, check=True).stdout.split()
@@ -64,11 +64,18 @@ def main() -> int:
                                capture_output=True, text=True, check=True)
                 dumps = do_step_costs(tmp, stem)
                 per_step = [n for trigger, n in dumps if "candidate" in trigger]
-                mean = sum(n for _t, n in dumps) / STEPS
-                budget = BUDGETS[model_id, sensor]
-                over |= mean > budget
-                print(f"{model_id:15s} {'on' if sensor else 'off':6s} {mean:7.0f} {max(per_step):7d} {budget:7d}"
-                      f"{'  OVER' if mean > budget else ''}")
+                out[model_id, sensor] = (sum(n for _t, n in dumps) / STEPS, max(per_step))
+    return out
+
+
+def main() -> int:
+    over = False
+    print(f"{'FMU':15s} {'sensor':6s} {'mean':>7s} {'worst':>7s} {'budget':>7s}")
+    for (model_id, sensor), (mean, worst) in sorted(measure().items(), key=lambda kv: (kv[0][1], kv[0][0])):
+        budget = BUDGETS[model_id, sensor]
+        over |= mean > budget
+        print(f"{model_id:15s} {'on' if sensor else 'off':6s} {mean:7.0f} {worst:7d} {budget:7d}"
+              f"{'  OVER' if mean > budget else ''}")
     print("mean: instructions of fmi2DoStep (inclusive) averaged over the 45 s run; worst: the largest "
           "single step among the candidates (first 20, 40 with the most inverse evaluations, 20 random)")
     return 1 if over else 0
