@@ -17,9 +17,18 @@ SPEED = 2.5  # the default piSpeed
 
 
 def gains(tau, speed, h):
-    """The rule of docs/model.md §8.6, written from its formulas."""
+    """The rule of docs/model.md §8.6, written from its formulas (h = 0: its limits)."""
+    if h == 0:
+        return 2 * speed - 1, speed ** 2 / tau, tau
     phi, p = math.exp(-h / tau), math.exp(-h * speed / tau)
     return 2 * (1 - p) / (1 - phi) - 1, (1 - p) ** 2 / ((1 - phi) * h), h / (1 - phi)
+
+
+def sample_gains(n, h, tau=TAU, speed=SPEED):
+    """Arrays kp, ki, tauFf of samples 0..n-1 at a constant step h: the first sample uses the
+    h -> 0 limits, every later one the gains of the step before it."""
+    first, rest = gains(tau, speed, 0.0), gains(tau, speed, h)
+    return [np.array([first[j]] + [rest[j]] * (n - 1)) for j in range(3)]
 
 
 def stepped_gains(fmus, h, **start):
@@ -60,12 +69,12 @@ def test_twin_plant_error_follows_the_linear_recursion(fmus):
     h, n = 1e-3, 400
     r = run_loop(fmus, h, n * h, lambda t: 0 * t, lambda t: 0 * t, ctrl={"mode": 2},
                  act={"tau": TAU, "x0": 1.8})
-    kp, ki, _ = gains(TAU, SPEED, h)
+    kp, ki, _ = sample_gains(n, h)
     phi = math.exp(-h / TAU)
     e, integral, expect = 1.8, 0.0, []
-    for _ in range(n):
+    for k in range(n):
         expect.append(e)
-        e, integral = phi * e - (1 - phi) * (kp * e + integral), integral + ki * h * e
+        e, integral = phi * e - (1 - phi) * (kp[k] * e + integral), integral + ki[k] * h * e
     np.testing.assert_allclose(r["e"], expect, rtol=0, atol=1e-9)
     assert abs(r["e"][-1]) < 1e-3 * 1.8  # the double pole at e^{-h 25/s}: decayed by 0.4 s
 
@@ -78,10 +87,10 @@ def test_law_read_back_from_the_outputs(fmus):
     xd, dxd = sine(5.0, 1.0)
     start = {"mode": 2, "p0": 0.0284 * 1.2}
     r = run_loop(fmus, h, 3.0, xd, dxd, ctrl=start, act={"tau": TAU, "x0": 1.8})
-    kp, ki, tau_ff = gains(TAU, SPEED, h)
+    kp, ki, tau_ff = sample_gains(len(r["t"]), h)
     integral = r["xd"] + tau_ff * dxd(r["t"]) - kp * r["e"] - r["ud"]
     np.testing.assert_allclose(integral[0], 0.0, atol=1e-12)
-    np.testing.assert_allclose(np.diff(integral), ki * h * r["e"][:-1], rtol=0, atol=1e-11)
+    np.testing.assert_allclose(np.diff(integral), ki[:-1] * h * r["e"][:-1], rtol=0, atol=1e-11)
     assert np.ptp(integral) > 0.1  # the integral did work
     # mode 2 does not adapt
     assert np.all(r["zetaHat"] == 0.1) and np.all(r["aHat"] == 0) and np.all(r["DHat"] == 0)
@@ -117,7 +126,7 @@ def test_anti_windup_holds_the_integral_while_cut(fmus):
     h = 1e-3
     xd = lambda t: np.where(t < 1.0, 50.0, 0.0)  # noqa: E731
     r = run_loop(fmus, h, 1.6, xd, lambda t: 0 * t, ctrl={"mode": 2}, act={"tau": TAU})
-    kp, ki, _ = gains(TAU, SPEED, h)
+    kp, _, _ = sample_gains(len(r["t"]), h)
     integral = r["xd"] - kp * r["e"] - r["ud"]
     cut = r["v"] == 6.0
     assert cut[100:1000].all()
@@ -168,6 +177,35 @@ def test_fmu_state_carries_the_integral(fmus):
     rest = run_loop(fmus, h, T, xd, dxd, ctrl=start, act={"tau": TAU}, resume=whole["saved"])
     for name in ("v", "ud", "e", "x"):
         np.testing.assert_array_equal(rest[name], whole[name][1200:])
+
+
+@pytest.mark.parametrize("h", [1e-3, 1e-4])
+def test_first_step_returns_the_outputs_of_initialisation(fmus, h):
+    """As in mode 1 (docs/model.md §8.5): the first doStep with unchanged inputs recomputes
+    the outputs of initialisation, whatever h, so an actuator that already holds the initial
+    v stays in step with the controller's inverse."""
+    names = ["v", "ud", "e", "piIntegral"]
+    ctrl = Host(fmus[CTRL], name=CTRL)
+    try:
+        ctrl.init(mode=2, x=1.8, dxd=5.0)
+        before = [ctrl.get(n) for n in ["v", "ud", "e"]]
+        ctrl.fmu.doStep(0.0, h)
+        after = [ctrl.get(n) for n in names]
+        assert before == after[:3] and after[3] != 0.0
+    finally:
+        ctrl.free()
+
+
+@pytest.mark.slow
+def test_cosimulation_keeps_the_actuator_and_the_inverse_in_step(fmus):
+    """Through aspifmu.cosim (which hands the controller's initial v to the actuator at
+    initialisation), with the model equal to the actuator's, u = u_d at every sample."""
+    from aspifmu.experiments.closed_loop import closed_loop
+    from aspifmu.experiments.compensation import compensation_error
+
+    for h in (1e-3, 1e-4):
+        res, _track = closed_loop(fmus, stop_time=0.5, step=h, mode=2)
+        assert np.max(np.abs(compensation_error(res))) <= 1e-9, h
 
 
 def test_loop_records_the_same_as_a_step_by_step_host(fmus):

@@ -100,9 +100,9 @@ static const ModelVariable variables[] = {
     REAL_OUTPUT("piIntegral", pi.integral, 40, "um",
         "mode 2: integral action I of the PI, u_d = xd + tauFf dxd - piKp e - I (0 otherwise)"),
     REAL_OUTPUT("piKp", pi.gains.kp, 41, "",
-        "mode 2: proportional gain in effect at this step (pole placement, pi_baseline.h; 0 otherwise)"),
+        "mode 2: proportional gain of the next sample: that of the last step size (pole placement, pi_baseline.h; 0 otherwise)"),
     REAL_OUTPUT("piKi", pi.gains.ki, 42, "1/s",
-        "mode 2: integral gain in effect at this step (0 otherwise)"),
+        "mode 2: integral gain of the next sample (0 otherwise)"),
     REAL_OUTPUT("chatter", chatter, 50, "",
         "share of the command's step-to-step motion dv that is a period-2 oscillation of the sampled "
         "loop, not tracking or sensor noise (0..1; exponentially weighted over 512 steps; warning at 0.3)"),
@@ -234,13 +234,10 @@ static void sample(ControllerData *d, double t, double h, int advance, char *msg
         }
         ppc_evaluate(&d->eff, &d->st, tl, h, d->x, d->xd, d->dxd, &smp);
     }
-    if (d->mode == 2) {
-        if (d->pi.gains.h != h || !(d->pi.gains.tauFf > 0.0))  /* new step size, or none yet */
-            d->pi.gains = pi_gains(d->eff.tauModel, d->piSpeed, h);
+    if (d->mode == 2)
         d->ud = pi_command(&d->pi, smp.e1, d->xd, d->dxd);
-    } else {
+    else
         d->ud = d->mode == 1 ? smp.ud : d->xd;
-    }
     if (advance)
         inv = aspi_inverse_step(&d->est, &d->mem, d->ud, d->eff.vMin, d->eff.vMax);
     else
@@ -276,8 +273,13 @@ static void sample(ControllerData *d, double t, double h, int advance, char *msg
         }
         if (d->mode == 1)
             ppc_adapt(&d->eff, &d->st, &smp, h, cut);
-        else if (d->mode == 2)
+        else if (d->mode == 2) {
             pi_integrate(&d->pi, smp.e1, h, inv.status == ASPI_INV_BELOW ? -1 : (cut ? 1 : 0));
+            /* the next sample's gains are this step's (pi_baseline.h: the first doStep keeps
+             * the outputs of initialisation) */
+            if (d->pi.gains.h != h)
+                d->pi.gains = pi_gains(d->eff.tauModel, d->piSpeed, h);
+        }
         monitor(d, t, h, msg, msg_size);
     }
     d->saturated = advance ? d->st.saturated : cut;
@@ -323,6 +325,8 @@ static int initialize(void *data, double t0, char *msg, size_t msg_size)
     memset(&d->pi, 0, sizeof d->pi);
     chatter_reset(&d->mon);
     d->chatter = d->dvRms = 0.0;
+    if (d->mode == 2)
+        d->pi.gains = pi_gains(d->eff.tauModel, d->piSpeed, 0.0);
     d->t0 = t0;
     msg[0] = '\0';
     sample(d, t0, 0.0, 0, msg, msg_size);

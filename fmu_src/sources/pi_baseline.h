@@ -18,7 +18,11 @@
  *   kp = 2 (1 - p) / (1 - phi) - 1,   ki h = (1 - p)^2 / (1 - phi)
  *
  * (h -> 0: kp -> 2 speed - 1, ki -> speed^2 / tau, the continuous-time gains of the same
- * rule; used at initialisation, before a step size is known). tau is tauModel.
+ * rule). tau is tauModel. A sample uses the gains of the step before it, the first sample
+ * (at initialisation and at the first doStep) those of h -> 0: so the first doStep with
+ * unchanged inputs returns the outputs of initialisation, which a master may already have
+ * handed to the actuator, whatever h it then takes. With a constant step the poles are
+ * placed exactly from the second step on.
  *
  * Anti-windup (conditional integration): while the inverse is cut at vMin (vMax), the
  * integral is held where it would push u_d further below (above) what is reachable.
@@ -41,7 +45,7 @@ typedef struct {
 
 typedef struct {
     double integral;  /* I (um) */
-    PiGains gains;    /* the gains of the last sample */
+    PiGains gains;    /* the gains of the next sample: those of the last step taken */
 } PiState;
 
 /* 0 when speed is valid (finite, 1 <= speed <= 1e6: the closed loop is not slower than the
