@@ -1,11 +1,13 @@
-/* closed_loop.c: the README's closed loop (paper model, x(0) = 1.8 um, xd = 5 sin t, 45 s at
- * h = 1e-3, Gauss-Seidel: controller then actuator) over the loop every C host shares
+/* closed_loop.c: the README's closed loop (paper model, xd = A sin(w t), Gauss-Seidel:
+ * controller then actuator) over the loop every C host shares
  * (python/aspifmu/bench/fmi2_loop.c), for counting the instructions of fmi2DoStep under
  * callgrind (tools/step_budget.py).
  *
- *   closed_loop ACT.so CTRL.so SENSOR MEASURE [CANDIDATES]
+ *   closed_loop ACT.so CTRL.so RUN MEASURE [CANDIDATES]
  *
- * SENSOR 1 sets the experiment's sensor (sensorResolution 0.03553, noiseStd 0.01). MEASURE is
+ * RUN is "T,x0,A,w,sensorResolution,noiseStd" (stop time s, x(0) um, the reference's amplitude
+ * um and angular frequency rad/s, the sensor um): tools/step_budget.py passes the paper's run
+ * of aspifmu.run; the step, tau and the GUIDs are the FMUs' defaults (aspi_defaults.h). MEASURE is
  * "none" (native run: prints, per step, the controller's inverseEvaluations), "actuator" or
  * "controller": callgrind collects only inside that FMU's fmi2DoStep (client requests in the
  * loop's hooks, so the host's own work is never collected), and the steps listed in
@@ -16,6 +18,7 @@
 #include <string.h>
 #include <valgrind/callgrind.h>
 
+#include "aspi_defaults.h"
 #include "fmi2_loop.h"
 
 typedef struct {
@@ -50,8 +53,9 @@ int main(int argc, char **argv)
     const unsigned A_V = 0, A_X = 10, A_START[4] = {600, 601, 602, 603}; /* tau x0 res noise */
     const unsigned C_IN[3] = {0, 1, 2}, C_V = 10, C_EVALS = 10;
     const int A_START_TYPE[4] = {0, 0, 0, 0};
-    const double h = 1e-3, T = 45.0, x0 = 1.8;
-    const size_t n = (size_t)(T / h + 0.5);
+    const double h = ASPI_DEFAULT_STEP;
+    double T, x0, amplitude, omega, resolution, noise;
+    size_t n;
     fmi2CallbackFunctions cb = {fmi2_loop_stderr_logger, calloc, free, NULL, NULL};
     fmi2_loop_fmu act, ctrl;
     fmi2_loop_hooks hooks = {NULL, around_step, NULL};
@@ -60,12 +64,14 @@ int main(int argc, char **argv)
     double a_start[4], *xd, *dxd;
     char *is_candidate, err[256];
     size_t k;
-    int sensor, rc;
-    if (argc < 5) {
-        fprintf(stderr, "usage: closed_loop ACT.so CTRL.so SENSOR none|actuator|controller [CANDIDATES]\n");
+    int rc;
+    if (argc < 5 || sscanf(argv[3], "%lf,%lf,%lf,%lf,%lf,%lf", &T, &x0, &amplitude, &omega,
+                           &resolution, &noise) != 6 || !(T > 0.0)) {
+        fprintf(stderr, "usage: closed_loop ACT.so CTRL.so T,x0,A,w,sensorResolution,noiseStd "
+                "none|actuator|controller [CANDIDATES]\n");
         return 2;
     }
-    sensor = atoi(argv[3]);
+    n = (size_t)(T / h + 0.5);
     budget.measure = strcmp(argv[4], "actuator") == 0 ? 1 : (strcmp(argv[4], "controller") == 0 ? 2 : 0);
     is_candidate = calloc(n, 1);
     xd = malloc((n + 1) * sizeof *xd);
@@ -86,18 +92,19 @@ int main(int argc, char **argv)
     if (!budget.measure)
         hooks.after_step = print_evaluations;
     for (k = 0; k <= n; k++)
-        xd[k] = 5.0 * sin(h * (double)k), dxd[k] = 5.0 * cos(h * (double)k);
+        xd[k] = amplitude * sin(omega * h * (double)k),
+        dxd[k] = amplitude * omega * cos(omega * h * (double)k);
 
-    a_start[0] = 0.1, a_start[1] = x0;
-    a_start[2] = sensor ? 0.03553 : 0.0, a_start[3] = sensor ? 0.01 : 0.0;
+    a_start[0] = ASPI_DEFAULT_TAU, a_start[1] = x0;
+    a_start[2] = resolution, a_start[3] = noise;
     memset(&act, 0, sizeof act);
-    act.library = argv[1], act.guid = "{b7d3c2a4-6e1f-4a58-9c0d-2f8e7a1b3c95}", act.resources = "";
+    act.library = argv[1], act.guid = ASPI_ACTUATOR_GUID, act.resources = "";
     act.name = "actuator";
     act.n_start = 4, act.start_vr = A_START, act.start_type = A_START_TYPE, act.start_value = a_start;
     act.n_in = 1, act.in_vr = &A_V;
     act.n_real = 1, act.real_vr = &A_X;
     memset(&ctrl, 0, sizeof ctrl);
-    ctrl.library = argv[2], ctrl.guid = "{5f0c6b7e-2d1a-4c8e-9a37-3c1e6d0b2a41}", ctrl.resources = "";
+    ctrl.library = argv[2], ctrl.guid = ASPI_CONTROLLER_GUID, ctrl.resources = "";
     ctrl.name = "controller";
     ctrl.n_in = 3, ctrl.in_vr = C_IN;
     ctrl.n_real = 1, ctrl.real_vr = &C_V;

@@ -52,13 +52,14 @@ def _describe(f, long=True):
 def simulink_table(fmus):
     """docs/guides/simulink.md: one sample of delay (Jacobi) against none (Gauss-Seidel)."""
     from aspifmu.experiments.closed_loop import closed_loop
+    from aspifmu.run import PAPER
     warnings.filterwarnings("ignore", "FMU warnings during the co-simulation")  # the funnel exits are the point
     rows = ["| step h | h/τ | one sample of delay (Simulink, Jacobi) | no delay (Gauss-Seidel) |",
             "|---|---|---|---|"]
     for h in (1e-3, 5e-3, 1e-2, 2e-2):
-        cells = [_describe(_loop_figures(*closed_loop(fmus, step=h, tau=0.1, algorithm=algorithm)), long)
+        cells = [_describe(_loop_figures(*closed_loop(fmus, step=h, tau=PAPER.tau, algorithm=algorithm)), long)
                  for algorithm, long in (("jacobi", True), ("gauss-seidel", False))]
-        rows.append(f"| {h:.0e} s | {h / 0.1:g} | {cells[0]} | {cells[1]} |".replace("e-0", "e-"))
+        rows.append(f"| {h:.0e} s | {h / PAPER.tau:g} | {cells[0]} | {cells[1]} |".replace("e-0", "e-"))
     return "\n".join(rows) + "\n"
 
 
@@ -89,9 +90,10 @@ def readme_timing(fmus):
     import os
 
     from aspifmu.bench.closed_loop import bench_closed_loop, bench_realtime
+    from aspifmu.run import PAPER
     load = os.getloadavg()[0]
-    f = bench_closed_loop(fmus, 45.0, (1e-4,), 2000, 3, lambda *a: None)
-    f.update(bench_realtime(fmus, 2.0, 1e-3, lambda *a: None))
+    f = bench_closed_loop(fmus, PAPER.stop_time, (1e-4,), 2000, 3, lambda *a: None)
+    f.update(bench_realtime(fmus, 2.0, PAPER.step, lambda *a: None))
     c_loop = f.get("c_loop_0.0001")
     return readme_timing_text(f["cosim_whole_0.0001"] * 450_000, f["cosim_loop_0.0001"] / c_loop if c_loop else None,
                               int(f["realtime_misses"]), int(f["realtime_steps"]), max(load, os.getloadavg()[0]))

@@ -1,12 +1,13 @@
-"""Instructions per fmi2DoStep of both FMUs in the README's closed loop (paper model,
-x(0) = 1.8 um, xd = 5 sin t, 45 s at h = 1e-3, Gauss-Seidel), counted by callgrind.
+"""Instructions per fmi2DoStep of both FMUs in the README's closed loop (the paper's run,
+aspifmu.run.PAPER: x(0) = 1.8 um, xd = 5 sin t, 45 s at h = 1e-3, Gauss-Seidel), counted by
+callgrind.
 
     python tools/step_budget.py
 
 Builds both FMU binaries with the FMU build's flags and tools/closed_loop.c, which calls
 their fmi2 functions directly (over the loop every C host shares, fmi2_loop.c); callgrind
 (valgrind --tool=callgrind) collects only inside the measured FMU's fmi2DoStep. Prints, with the
-sensor off and on (sensorResolution 0.03553 um,
+sensor off and on (aspifmu.run.SENSOR: sensorResolution 0.03553 um,
 noiseStd 0.01 um): the mean over the 45,000 steps, and the worst step among the first 20
 steps, the 40 steps with the most inverse evaluations and 20 random steps (callgrind cannot
 dump every step; those are where the worst one is), against the budgets of issue 11.
@@ -21,11 +22,19 @@ import sys
 import tempfile
 from pathlib import Path
 
+from aspifmu.run import PAPER, SENSOR
 from chost import build_fmu_binary, build_host
 
 BUDGETS = {("AspiActuator", False): 450, ("AspiController", False): 2200,
            ("AspiActuator", True): 700, ("AspiController", True): 2600}
-STEPS = 45_000
+STEPS = round(PAPER.stop_time / PAPER.step)
+
+
+def run_settings(sensor: bool) -> str:
+    """closed_loop.c's RUN argument: the paper's run, with the experiment's sensor or none."""
+    s = SENSOR if sensor else PAPER.sensor
+    return ",".join(repr(float(v)) for v in (PAPER.stop_time, PAPER.x0, PAPER.amplitude, PAPER.omega,
+                                            s.resolution, s.noise_std))
 
 
 def do_step_costs(folder: Path, stem: str) -> list[tuple[str, int]]:
@@ -50,7 +59,7 @@ def measure() -> dict:
         ctrl = build_fmu_binary("AspiController", tmp / "AspiController.so")
         loop = build_host("closed_loop.c", tmp / "closed_loop", ["-O2"], closed_loop=True)
         for sensor in (False, True):
-            native = subprocess.run([str(loop), str(act), str(ctrl), str(int(sensor)), "none"], capture_output=True,
+            native = subprocess.run([str(loop), str(act), str(ctrl), run_settings(sensor), "none"], capture_output=True,
                                     text=True, check=True).stdout.split()
             evals = [int(e) for e in native[1::2]]
             ranked = sorted(range(STEPS), key=lambda k: -evals[k])
@@ -60,7 +69,7 @@ def measure() -> dict:
                 stem = f"cg.{which}.{int(sensor)}"
                 subprocess.run(["valgrind", "--tool=callgrind", "--collect-atstart=no",
                                 f"--callgrind-out-file={tmp / stem}.%p", str(loop), str(act), str(ctrl),
-                                str(int(sensor)), which, str(tmp / "candidates")],
+                                run_settings(sensor), which, str(tmp / "candidates")],
                                capture_output=True, text=True, check=True)
                 dumps = do_step_costs(tmp, stem)
                 per_step = [n for trigger, n in dumps if "candidate" in trigger]

@@ -13,6 +13,7 @@ import numpy as np
 
 from . import _core
 from .params import AspiParameters, _as_scalar
+from .run import PAPER
 
 __all__ = [
     "hysteresis", "shift_part", "inverse_hysteresis", "inverse_hysteresis_detail",
@@ -74,8 +75,8 @@ class InverseResult(NamedTuple):
     iterations: np.ndarray  #: evaluations of Pi_k used per sample
 
 
-def inverse_hysteresis_detail(params: AspiParameters, ud, v_min: float = -6.0,
-                              v_max: float = 6.0) -> InverseResult:
+def inverse_hysteresis_detail(params: AspiParameters, ud, v_min: float = PAPER.v_min,
+                              v_max: float = PAPER.v_max) -> InverseResult:
     """v = Pi^-1[u_d] step by step (docs/model.md §4) with the per-sample residual,
     status and iteration count. An out-of-reach u_d gives the bound nearest the target
     (status INV_BELOW / INV_ABOVE) and its residual; nothing is ever NaN."""
@@ -84,7 +85,7 @@ def inverse_hysteresis_detail(params: AspiParameters, ud, v_min: float = -6.0,
     return InverseResult(v, res, status, iters)
 
 
-def inverse_hysteresis(params: AspiParameters, ud, v_min: float = -6.0, v_max: float = 6.0,
+def inverse_hysteresis(params: AspiParameters, ud, v_min: float = PAPER.v_min, v_max: float = PAPER.v_max,
                        return_residual: bool = False
                        ) -> Union[np.ndarray, Tuple[np.ndarray, np.ndarray]]:
     """v with Pi[v] = u_d sample by sample, solved by the C core on [v_min, v_max]
@@ -177,7 +178,7 @@ class CompensationError:
 
 
 def compensation_error(true_params: AspiParameters, model_params: AspiParameters, ud,
-                       v_min: float = -6.0, v_max: float = 6.0) -> CompensationError:
+                       v_min: float = PAPER.v_min, v_max: float = PAPER.v_max) -> CompensationError:
     """Compensation error of the inverse of model_params applied to the plant true_params
     (docs/model.md §5), analytically and by simulation. Both models must have the same
     play thresholds r (the formula's phi is then piecewise linear); shifts, g and R1 may

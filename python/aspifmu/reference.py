@@ -12,6 +12,8 @@ from typing import Any, Dict, Tuple, Union
 
 import numpy as np
 
+from .run import PAPER
+
 __all__ = ["Sine", "Steps", "Reference", "reference_from_dict"]
 
 
@@ -38,8 +40,8 @@ class Sine:
         Angular frequency in rad/s (the paper's reference 5 sin t: omega = 1).
     """
 
-    amplitude: float = 5.0
-    omega: float = 1.0
+    amplitude: float = PAPER.amplitude
+    omega: float = PAPER.omega
 
     def xd(self, t):
         return self.amplitude * np.sin(self.omega * np.asarray(t, dtype=float))

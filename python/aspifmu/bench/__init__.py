@@ -23,6 +23,7 @@ import sys
 from typing import Dict
 
 from .. import hysteresis, paper_parameters
+from ..run import PAPER
 from .closed_loop import bench_closed_loop, bench_realtime
 from .core import bench_core
 from .identification import bench_identification, excitation
@@ -30,7 +31,7 @@ from .identification import bench_identification, excitation
 __all__ = ["run", "main"]
 
 
-def run(stop_time: float = 45.0, steps=(1e-3, 1e-4), slow_steps: int = 45_000,
+def run(stop_time: float = PAPER.stop_time, steps=(1e-3, 1e-4), slow_steps: int = 45_000,
         realtime_seconds: float = 2.0, core_samples: int = 100_000,
         reference_samples: int = 2_000, identify_sizes=(100_000, 1_000_000), repeat: int = 3,
         fmus=None, out=sys.stdout) -> Dict[str, float]:

@@ -11,22 +11,23 @@ import numpy as np
 from ..cosim import System
 from ..cosim.fmu import ExtractedFMU
 from ..cosim.inputs import input_values
+from ..run import PAPER
 from .cloop import LoopSide, compile_cloop, run_cloop
 from .timing import min_reported, min_time
 
 __all__ = ["readme_system", "fmpy_loop", "bench_closed_loop", "bench_realtime"]
 
-CONTROLLER = {"mode": 1, "x": 1.8}
-PLANT = {"x0": 1.8}
+CONTROLLER = {"mode": 1, "x": PAPER.x0}
+PLANT = {"x0": PAPER.x0}
 
 
 def xd(t):
     """The README's reference 5 sin t (also for an array of times)."""
-    return 5 * np.sin(t)
+    return PAPER.amplitude * np.sin(PAPER.omega * t)
 
 
 def dxd(t):
-    return 5 * np.cos(t)
+    return PAPER.amplitude * PAPER.omega * np.cos(PAPER.omega * t)
 
 
 def readme_system(fmus) -> System:

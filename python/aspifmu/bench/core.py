@@ -14,6 +14,7 @@ import numpy as np
 
 from .. import _core, hysteresis, inverse_hysteresis
 from ..params import AspiParameters
+from ..run import PAPER
 from .timing import min_time
 
 __all__ = ["numpy_loop_hysteresis", "numpy_loop_inverse", "bench_core"]
@@ -47,7 +48,7 @@ def numpy_loop_hysteresis(prm: AspiParameters, v: np.ndarray) -> np.ndarray:
     return out
 
 
-def numpy_loop_inverse(prm: AspiParameters, ud: np.ndarray, v_min=-6.0, v_max=6.0) -> np.ndarray:
+def numpy_loop_inverse(prm: AspiParameters, ud: np.ndarray, v_min=PAPER.v_min, v_max=PAPER.v_max) -> np.ndarray:
     """Per sample a 52-step bisection of Pi_k(v) = u_d on [v_min, v_max]."""
     f = _Frozen(prm)
     w, s = np.zeros(prm.n_play), np.zeros(prm.n_shift)

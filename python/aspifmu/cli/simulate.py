@@ -38,11 +38,10 @@ from pathlib import Path
 import numpy as np
 
 from ..cosim.master import DEFAULT_SPIN, MAX_OUTPUT_BYTES, MAX_OUTPUT_ROWS, OutputTooLarge
+from ..run import PAPER, SENSOR
 from ._common import DeprecatedOption, build_or_reuse_fmus
 
 __all__ = ["add_parser", "run"]
-
-PAPER_RUN = {"stop_time": 45.0, "step": 1e-3, "tau": 0.1, "x0": 1.8, "amplitude": 5.0}
 
 
 def add_parser(subparsers):
@@ -76,19 +75,21 @@ def add_parser(subparsers):
     s.add_argument("--mode", type=int, choices=(0, 1, 2), default=None,
                    help="controller mode: 0 compensator only, 1 adaptive control (default), "
                    "2 inverse + feedforward + PI baseline")
-    s.add_argument("--stop-time", type=float, default=None, help="s (default 45)")
-    s.add_argument("--step", type=float, default=None, help="communication step in s (default 1e-3)")
+    s.add_argument("--stop-time", type=float, default=None, help=f"s (default {PAPER.stop_time:g})")
+    s.add_argument("--step", type=float, default=None, help=f"communication step in s (default {PAPER.step:g})")
     s.add_argument("--algorithm", choices=("gauss-seidel", "jacobi"), default=None)
-    s.add_argument("--amplitude", type=float, default=None, help="reference amplitude in um (default 5)")
+    s.add_argument("--amplitude", type=float, default=None,
+                   help=f"reference amplitude in um (default {PAPER.amplitude:g})")
     s.add_argument("--frequency", type=float, default=None,
                    help="reference frequency in Hz (default: 1/(2 pi) in modes 1 and 2, as xd = 5 sin t; 1 in mode 0)")
-    s.add_argument("--tau", type=float, default=None, help="actuator time constant in s (default 0.1)")
-    s.add_argument("--x0", type=float, default=None, help="initial displacement in um (default 1.8)")
+    s.add_argument("--tau", type=float, default=None, help=f"actuator time constant in s (default {PAPER.tau:g})")
+    s.add_argument("--x0", type=float, default=None, help=f"initial displacement in um (default {PAPER.x0:g})")
     s.add_argument("--weight-scale", type=float, default=1.0,
                    help="scale the actuator's true weights p0, p, q (model mismatch; default 1)")
     s.add_argument("--noise", type=float, default=None, help="sensor noise std in um (default 0)")
     s.add_argument("--resolution", type=float, default=None,
-                   help="sensor quantisation in um (default 0; the experiment's: 0.03553)")
+                   help="sensor quantisation in um (default 0; the experiment's: "
+                   f"{SENSOR.resolution:g})")
     s.add_argument("--seed", type=int, default=None, help="noise seed (default 1)")
     s.add_argument("--fmu-dir", default="build/fmus", help="where the FMUs are built (default build/fmus)")
     s.add_argument("--out", default="simulation.csv", help="result CSV (default simulation.csv)")
@@ -168,10 +169,9 @@ def _setup(args):
         plant, ctrl = {}, {}
     else:
         fmus = build_or_reuse_fmus(args.fmu_dir)
-        run = dict(PAPER_RUN)
-        plant = {"tau": run["tau"], "x0": run["x0"], "sensorResolution": 0.0, "noiseStd": 0.0,
-                 "seed": 1}
-        ctrl = {"mode": 1, "x": run["x0"]}
+        run = {"stop_time": PAPER.stop_time, "step": PAPER.step}
+        plant = {**PAPER.plant_start(), "seed": 1}
+        ctrl = {"mode": 1, "x": PAPER.x0}
     reference, algorithm = None, "gauss-seidel"
     if args.preset:
         p = presets.load(args.preset)
@@ -202,8 +202,8 @@ def _setup(args):
     if reference is None or args.amplitude is not None or args.frequency is not None:
         freq = args.frequency
         if freq is None:
-            freq = 1.0 / (2 * math.pi) if mode != 0 else 1.0
-        amplitude = PAPER_RUN["amplitude"] if args.amplitude is None else args.amplitude
+            freq = PAPER.omega / (2 * math.pi) if mode != 0 else 1.0
+        amplitude = PAPER.amplitude if args.amplitude is None else args.amplitude
         reference = Sine(amplitude, 2 * math.pi * freq)
     if args.plant_fmu:
         fmus, plant = _own_plant(args, fmus, ctrl)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from ..cosim import System
+from ..run import PAPER
 
 __all__ = ["ACTUATOR", "CONTROLLER", "fmu_path", "actuator_start", "open_system"]
 
@@ -18,7 +19,7 @@ def fmu_path(fmus, identifier):
                          "aspifmu.fmubuild.build_fmus()") from None
 
 
-def actuator_start(x0=0.0, tau=0.1, resolution=0.0, noise=0.0, seed=1, params=None):
+def actuator_start(x0=0.0, tau=PAPER.tau, resolution=0.0, noise=0.0, seed=1, params=None):
     """Start values of AspiActuator: dynamics, sensor and optionally a hysteresis model."""
     from .. import start_values
 

@@ -37,6 +37,7 @@ import numpy as np
 
 from .. import _core, paper_parameters, start_values
 from ..reference import Sine, Steps
+from ..run import PAPER
 from . import preisach
 from ._plot import legend_outside, subplots
 from .identification import SENSOR_RESOLUTION
@@ -47,8 +48,8 @@ __all__ = ["run", "CASES", "MODES", "metrics", "chatter", "winner", "readme_tabl
 
 NAME = "baseline"
 MODES = {1: "adaptive (mode 1)", 2: "baseline (mode 2)"}
-STOP, STEP, LATE_FROM, SETTLE = 20.0, 1e-3, 16.0, 1.0   # s
-TAU = 0.1                                              # s, the controller's tauModel
+STOP, STEP, LATE_FROM, SETTLE = 20.0, PAPER.step, 16.0, 1.0   # s
+TAU = PAPER.tau                                                # s, the controller's tauModel
 WIN_RATIO = 0.8       # a value below 0.8 times the other's wins
 EVEN_BELOW = 1e-4     # um: errors both below this are even
 PAPER_SINE = Sine(5.0, 1.0)
@@ -64,7 +65,7 @@ class Case:
     plant: object
     controller: Dict[str, float]
     reference: object = PAPER_SINE
-    x0: float = 1.8
+    x0: float = PAPER.x0
     tau: float = TAU
 
 

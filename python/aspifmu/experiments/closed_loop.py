@@ -27,6 +27,7 @@ import numpy as np
 from .. import start_values
 from .._deprecation import renamed_keyword
 from ..cosim import simulate
+from ..run import PAPER
 from ._common import ACTUATOR, CONTROLLER, actuator_start, open_system
 from ._plot import legend_outside, subplots, ylim_including
 from .identification import NOISE_STD, SENSOR_RESOLUTION
@@ -36,13 +37,14 @@ __all__ = ["run", "closed_loop", "run_loop", "assess", "ClosedLoopResult"]
 
 NAME = "closed_loop"
 PAPER_STEADY_ERROR = 0.45  # um, over the last seconds
-V_LIMIT = 6.0              # A
+V_LIMIT = PAPER.v_max      # A
 
 
 @renamed_keyword("model", "controller_params")
-def closed_loop(fmus, stop_time=45.0, step=1e-3, tau=0.1, x0=1.8, controller_params=None,
-                resolution=0.0, noise=0.0, seed=1, amplitude=5.0, frequency=None,
-                algorithm="gauss-seidel", controller=None, weight_scale=1.0, mode=1,
+def closed_loop(fmus, stop_time=PAPER.stop_time, step=PAPER.step, tau=PAPER.tau, x0=PAPER.x0,
+                controller_params=None, resolution=0.0, noise=0.0, seed=1,
+                amplitude=PAPER.amplitude, frequency=None, algorithm=PAPER.algorithm,
+                controller=None, weight_scale=1.0, mode=1,
                 progress=None, realtime=False, stats=None, reference=None):
     """One closed-loop co-simulation (mode 1; mode 0 runs the compensator alone, which
     ignores the fed-back x). controller_params: the controller's AspiParameters (None: its
@@ -55,7 +57,7 @@ def closed_loop(fmus, stop_time=45.0, step=1e-3, tau=0.1, x0=1.8, controller_par
     from ..reference import Sine
 
     if reference is None:
-        reference = Sine(amplitude, 1.0 if frequency is None else 2 * np.pi * frequency)
+        reference = Sine(amplitude, PAPER.omega if frequency is None else 2 * np.pi * frequency)
     ctrl = {"mode": int(mode), "x": x0}
     if controller_params is not None:
         ctrl.update(start_values(controller_params))
@@ -146,7 +148,7 @@ def assess(track, label, steady_from=40.0):
     ]
 
 
-def run(fmus, *, identification=None, stop_time=45.0, step=1e-3, progress=None):
+def run(fmus, *, identification=None, stop_time=PAPER.stop_time, step=PAPER.step, progress=None):
     """``identification``: the identification experiment's result, whose model is the
     second variant's (skipped when None). The full 45 s are needed for the steady-error
     claim over 40-45 s."""

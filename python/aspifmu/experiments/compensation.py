@@ -23,6 +23,7 @@ import numpy as np
 from .. import start_values
 from .._deprecation import renamed_keyword
 from ..cosim import simulate
+from ..run import PAPER
 from ._common import ACTUATOR, CONTROLLER, actuator_start, open_system
 from ._plot import legend_outside, subplots
 from .result import Claim, ExperimentResult, Figure, Kind, Run, doc_body
@@ -57,7 +58,7 @@ def compensation_error(result, algorithm="gauss-seidel"):
 
 
 @renamed_keyword("model", "controller_params")
-def compensate(fmus, amplitude, controller_params=None, step=1e-3, periods=2.0,
+def compensate(fmus, amplitude, controller_params=None, step=PAPER.step, periods=2.0,
                frequency=1.0, progress=None):
     """One open-loop run; controller_params=None (``model=`` is its deprecated spelling):
     the controller keeps its default model, the actuator's. Returns the cosim result."""
@@ -75,7 +76,7 @@ def compensate(fmus, amplitude, controller_params=None, step=1e-3, periods=2.0,
                                  "plant.u", "plant.x"])
 
 
-def run(fmus, *, identification=None, amplitudes=AMPLITUDES, step=1e-3, progress=None):
+def run(fmus, *, identification=None, amplitudes=AMPLITUDES, step=PAPER.step, progress=None):
     """``identification``: the identification experiment's result, whose model is the
     second variant's (skipped when None)."""
     identified = None if identification is None else identification.identified

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import AspiParameters, hysteresis, paper_parameters, pi_inverse, shift_part
+from ..run import PAPER
 from ._plot import legend_outside, subplots
 from .compensation import compensate, compensation_error
 from .loops import loop_gap
@@ -37,7 +38,7 @@ from .result import Claim, ExperimentResult, Figure, Kind, Run, doc_body
 __all__ = ["run", "shift_loop", "parts", "ConstructionResult", "PAPER_INVERSE"]
 
 NAME = "construction"
-STEP = 1e-3
+STEP = PAPER.step
 SLOPES = (2.0, 0.5)
 SHIFT_AMPLITUDE, PARTS_AMPLITUDE = 4.0, 5.0      # A
 AMPLITUDES = (2.0, 5.0, 10.0)                    # um, of u_d (Fig. 12)

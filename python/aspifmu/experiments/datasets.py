@@ -25,6 +25,7 @@ import numpy as np
 
 from .. import paper_parameters
 from ..params import AspiParameters
+from ..run import PAPER, SENSOR
 
 __all__ = ["DataSet", "Sensor", "paper_dataset", "nontwin_dataset", "NONTWIN_DIR"]
 
@@ -82,12 +83,13 @@ class DataSet:
                               noise=0.0 if ideal else s.noise_std, seed=s.seed)
 
 
-def paper_dataset(fmus, step=1e-3, stop_time=10.0, tau=0.1, sensor=None, progress=None):
+def paper_dataset(fmus, step=PAPER.step, stop_time=10.0, tau=PAPER.tau, sensor=None,
+                  progress=None):
     """The paper's actuator, excited with v = 6 e^{-0.25 t} sin 2 pi t and measured by the
     experiment's sensor in a co-simulation of the actuator FMU."""
     from . import identification
 
-    sensor = sensor or Sensor(identification.SENSOR_RESOLUTION, identification.NOISE_STD, 1)
+    sensor = sensor or Sensor(SENSOR.resolution, SENSOR.noise_std, 1)
     truth = paper_parameters()
     t = step * np.arange(int(round(stop_time / step)) + 1)
     v = identification.excitation(t)
@@ -97,9 +99,11 @@ def paper_dataset(fmus, step=1e-3, stop_time=10.0, tau=0.1, sensor=None, progres
     return DataSet(
         name="paper", label="the paper's actuator", truth=truth, tau=tau, sensor=sensor,
         step=step, time=t, v=v, x=np.asarray(meas["plant.x"]),
-        r=tuple(truth.r), c=tuple(truth.c), v_limits=(-6.0, 6.0), amplitudes=(5.0, 10.0),
-        closed_loop={"step": 1e-3, "stop_time": 15.0, "window": 5.0, "amplitude": 5.0,
-                     "omega": 1.0, "x0": 1.8, "controller": {}})
+        r=tuple(truth.r), c=tuple(truth.c), v_limits=(PAPER.v_min, PAPER.v_max),
+        amplitudes=(PAPER.amplitude, 2 * PAPER.amplitude),
+        closed_loop={"step": PAPER.step, "stop_time": 15.0, "window": 5.0,
+                     "amplitude": PAPER.amplitude, "omega": PAPER.omega, "x0": PAPER.x0,
+                     "controller": {}})
 
 
 def nontwin_dataset(directory: Optional[Path] = None):
@@ -131,5 +135,5 @@ def nontwin_dataset(directory: Optional[Path] = None):
         # the controller's gains scaled to this actuator's time constant, a step of the
         # data's sample time (tau / 10, inside the sampled loop's step limit)
         closed_loop={"step": uniform_sample_time(time), "stop_time": 15.0, "window": 5.0,
-                     "amplitude": amplitudes[0], "omega": 1.0, "x0": 0.0,
+                     "amplitude": amplitudes[0], "omega": PAPER.omega, "x0": 0.0,
                      "controller": {"tauModel": tau}})

@@ -33,6 +33,7 @@ from .. import hysteresis, identify
 from ..cosim import simulate
 from ..fitting import IdentificationReport
 from ..params import AspiParameters
+from ..run import PAPER, SENSOR
 from ._common import ACTUATOR, actuator_start, open_system
 from ._plot import legend_outside, subplots
 from .datasets import DataSet, Sensor, nontwin_dataset, paper_dataset
@@ -41,8 +42,8 @@ from .result import Claim, ExperimentResult, Figure, Kind, Run, Table, doc_body
 __all__ = ["run", "excitation", "measure", "fit_all", "IdentificationResult", "Fits",
            "STRUCTURES", "SENSOR_RESOLUTION", "NOISE_STD"]
 
-SENSOR_RESOLUTION = 0.03553  # um, the capacitive sensor of the experiment
-NOISE_STD = 0.01             # um, this project's assumption (the paper gives none)
+SENSOR_RESOLUTION = SENSOR.resolution  # um, the capacitive sensor of the experiment
+NOISE_STD = SENSOR.noise_std           # um, this project's assumption (the paper gives none)
 PAPER_MODEL_ERROR = 2.5      # %, eq. 87 on the paper's hardware data
 TAU_TOLERANCE = 0.01         # relative recovery of the actuator's tau asked of the fit
 PI_OVER_ASPI = 3.0           # the PI fit's model error at least this many times the ASPI's
@@ -89,7 +90,7 @@ def excitation(t, amplitude=6.0, decay=0.25, frequency=1.0):
     return amplitude * np.exp(-decay * t) * np.sin(2 * np.pi * frequency * t)
 
 
-def measure(fmus, v, step, tau=0.1, resolution=SENSOR_RESOLUTION, noise=NOISE_STD, seed=1,
+def measure(fmus, v, step, tau=PAPER.tau, resolution=SENSOR_RESOLUTION, noise=NOISE_STD, seed=1,
             params=None, progress=None):
     """Drive one AspiActuator with the sampled current v (v[k] held over [t_k, t_k+1));
     returns the cosim result (time, plant.v, plant.u, plant.x)."""
@@ -114,7 +115,7 @@ def fit_all(dataset):
     return Fits(dataset, models, reports)
 
 
-def run(fmus, *, identification=None, stop_time=10.0, step=1e-3, tau=0.1, noise=NOISE_STD,
+def run(fmus, *, identification=None, stop_time=10.0, step=PAPER.step, tau=PAPER.tau, noise=NOISE_STD,
         resolution=SENSOR_RESOLUTION, seed=1, progress=None):
     """Identify the actuators from sensed data: the paper's from a co-simulation (10 000
     samples), the non-twin one from its shipped data set (when present). Every structure

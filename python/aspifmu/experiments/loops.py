@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..cosim import simulate
+from ..run import PAPER
 from ._common import ACTUATOR, actuator_start, open_system
 from ._plot import legend_outside, subplots
 from .result import Claim, ExperimentResult, Figure, Kind, Run, doc_body
@@ -36,7 +37,7 @@ class LoopsResult(ExperimentResult):
     peaks: dict
 
 
-def loop(fmus, amplitude, step=1e-3, frequency=1.0, progress=None):
+def loop(fmus, amplitude, step=PAPER.step, frequency=1.0, progress=None):
     """Co-simulate one loop; returns the cosim result (time, plant.v, plant.u)."""
     stop = 2.25 / frequency
     with open_system(fmus, [("plant", ACTUATOR, actuator_start())]) as system:
@@ -70,7 +71,7 @@ def loop_gap(t, v, u, frequency=1.0, n_grid=801):
     return grid, u_desc - u_asc
 
 
-def run(fmus, *, identification=None, amplitudes=AMPLITUDES, step=1e-3, progress=None):
+def run(fmus, *, identification=None, amplitudes=AMPLITUDES, step=PAPER.step, progress=None):
     """Loops and gaps for each amplitude B0 (A); ``identification`` is not used."""
     runs, claims, peaks = [], [], {}
     for b0 in amplitudes:

@@ -27,6 +27,7 @@ import numpy as np
 
 from .. import pi_operator, shift_part
 from ..params import AspiParameters
+from ..run import PAPER
 from ._plot import legend_outside, subplots
 from .loops import loop_gap
 from .result import Claim, ExperimentResult, Figure, Kind, Run, doc_body
@@ -36,7 +37,7 @@ __all__ = ["run", "table1_models", "responses", "PiVersusAspiResult"]
 NAME = "pi_versus_aspi"
 R_RANGE, C_RANGE, R1 = (0.0, 4.0), (1.0, 4.0), 10.0
 N_PLAY, N_SHIFT = 16, 8
-STEP = 1e-3             # s
+STEP = PAPER.step       # s
 SYMMETRIC_PEAK = 0.05   # A: |v_p| of a gap peak "at v = 0" (the grid resolution is 0.01 A)
 
 

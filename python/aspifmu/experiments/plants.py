@@ -22,12 +22,13 @@ import numpy as np
 from .. import _core, paper_parameters
 from ..operators import hysteresis
 from ..params import AspiParameters
+from ..run import SENSOR
 
 __all__ = ["random_threshold_aspi", "PreisachActuator", "measure", "NOISE_STD",
            "RESOLUTION"]
 
-NOISE_STD = 0.01        # um, the sensor noise of the checks
-RESOLUTION = 0.03553    # um, the experiment's quantisation
+NOISE_STD = SENSOR.noise_std     # um, the sensor noise of the checks
+RESOLUTION = SENSOR.resolution   # um, the experiment's quantisation
 
 
 def random_threshold_aspi(seed: int = 1) -> AspiParameters:

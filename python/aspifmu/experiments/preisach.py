@@ -26,6 +26,7 @@ import numpy as np
 
 from .. import identify, paper_parameters
 from ..cosim.fmu import ExtractedFMU, Instance
+from ..run import PAPER
 from ._common import CONTROLLER, fmu_path
 
 __all__ = ["PreisachActuator", "identified_model", "closed_loop"]
@@ -41,7 +42,7 @@ LINEAR_UM_PER_A = 0.9  # um/A: the reversible part
 class PreisachActuator:
     """The plant: ``step(v, h)`` applies v over [t, t + h) and returns (x(t + h), u)."""
 
-    def __init__(self, tau=0.1, x0=0.0):
+    def __init__(self, tau=PAPER.tau, x0=0.0):
         grid = np.linspace(-V_RANGE, V_RANGE, LEVELS)
         a, b = np.meshgrid(grid, grid, indexing="ij")
         keep = a > b
@@ -69,7 +70,7 @@ class PreisachActuator:
         return self.x, u
 
 
-def identified_model(step=1e-3, duration=10.0):
+def identified_model(step=PAPER.step, duration=10.0):
     """The ASPI model identified from a fresh plant's quasi-static response to
     v = 6 e^{-0.25 t} sin 2 pi t (the identification experiment's excitation), on the paper's
     thresholds and slopes; returns (AspiParameters, IdentificationReport)."""
@@ -82,7 +83,7 @@ def identified_model(step=1e-3, duration=10.0):
     return identify(v, u, p.r, p.c)
 
 
-def closed_loop(fmus, controller_start, reference, stop_time, step, tau=0.1, x0=0.0):
+def closed_loop(fmus, controller_start, reference, stop_time, step, tau=PAPER.tau, x0=0.0):
     """The controller FMU (start values ``controller_start``; its x is set to x0) around a
     fresh PreisachActuator; returns the tracking array of ``closed_loop.run_loop``'s fields
     that a Python plant has (time, x, xd, e, v, u, inFunnel, funnelResets)."""

@@ -15,6 +15,7 @@ from typing import Dict
 
 from .._core import MAX_PLAY, MAX_SHIFT
 from ..params import AspiParameters, paper_parameters
+from ..run import PAPER as _RUN
 
 __all__ = ["FmuDefaults", "PAPER", "HEADER_NAME", "defaults_header", "guid_for"]
 
@@ -37,7 +38,8 @@ class FmuDefaults:
     origin: str = "the paper's identified actuator (docs/model.md section 2), tau = 0.1 s"
 
 
-PAPER = FmuDefaults(aspi=paper_parameters(), tau=0.1, v_min=-6.0, v_max=6.0, step=1e-3,
+PAPER = FmuDefaults(aspi=paper_parameters(), tau=_RUN.tau, v_min=_RUN.v_min, v_max=_RUN.v_max,
+                    step=_RUN.step,
                     guids={"AspiActuator": "{b7d3c2a4-6e1f-4a58-9c0d-2f8e7a1b3c95}",
                            "AspiController": "{5f0c6b7e-2d1a-4c8e-9a37-3c1e6d0b2a41}"})
 

@@ -17,9 +17,7 @@ from typing import Any, Dict, Optional
 
 __all__ = ["base_config"]
 
-# the controller's built-in time scale (docs/timescale.md): a preset's tauModel equal to it
-# is left unset, so that the configuration also runs on a controller without tauModel
-DEFAULT_TAU_MODEL = 0.1
+from ..run import PAPER
 
 
 def base_config(preset: Optional[str] = None, params: Optional[str] = None) -> Dict[str, Any]:
@@ -33,12 +31,10 @@ def base_config(preset: Optional[str] = None, params: Optional[str] = None) -> D
     if ref.get("kind") != "sine":
         raise ValueError(f"[base] preset = {p.name!r}: its reference is {ref.get('kind')!r}; "
                          "sweeps run sine references (amplitude, frequency)")
-    plant = {"tau": 0.1, "x0": 0.0, "sensorResolution": 0.0, "noiseStd": 0.0, "seed": 1,
+    plant = {"tau": PAPER.tau, "x0": 0.0, "sensorResolution": 0.0, "noiseStd": 0.0, "seed": 1,
              **p.plant}
-    controller = {"mode": 1, "vMin": -6.0, "vMax": 6.0, **p.controller,
+    controller = {"mode": 1, "vMin": PAPER.v_min, "vMax": PAPER.v_max, **p.controller,
                   "x": plant["x0"]}  # the controller's first sample sees x(t0)
-    if controller.get("tauModel") == DEFAULT_TAU_MODEL:
-        del controller["tauModel"]
     config = {"plant": plant, "controller": controller,
               "reference": {"amplitude": float(ref["amplitude"]),
                             "frequency": float(ref["omega"]) / (2.0 * math.pi)},

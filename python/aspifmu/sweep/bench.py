@@ -17,6 +17,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from ..run import PAPER
+
 __all__ = ["bench_spec", "run", "main"]
 
 IGNORED = ("wall_time", "worker")
@@ -43,7 +45,7 @@ def _comparable(table):
                    for r in rows), key=lambda r: r["run_id"])
 
 
-def run(runs=200, stop_time=10.0, step=1e-3, workers=(1, 2), fmu_dir=None,
+def run(runs=200, stop_time=10.0, step=PAPER.step, workers=(1, 2), fmu_dir=None,
         batch_size=None, out=sys.stdout):
     """Run the benchmark; returns {workers: (wall time, startup time)} and the ratio."""
     from ..fmubuild import build_fmus
@@ -83,7 +85,8 @@ def main(argv=None) -> int:
                                  description=__doc__.split("\n\n")[0])
     ap.add_argument("--runs", type=int, default=200, help="runs in the sweep (default 200)")
     ap.add_argument("--stop-time", type=float, default=10.0, help="s per run (default 10)")
-    ap.add_argument("--step", type=float, default=1e-3, help="step in s (default 1e-3)")
+    ap.add_argument("--step", type=float, default=PAPER.step,
+                    help=f"step in s (default {PAPER.step:g})")
     ap.add_argument("--workers", type=int, nargs="+", default=[1, 2],
                     help="cluster sizes to compare, first against last (default: 1 2)")
     ap.add_argument("--batch-size", type=int, default=None, help="runs per task")
