@@ -5,6 +5,7 @@ are checked too: those of aspifmu run, those of OMSimulator (not installable her
 flags and the API they need."""
 import os
 import re
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -90,3 +91,22 @@ def test_the_guides_aspifmu_commands_run(tmp_path, fmus):
                            str(tmp_path / "run.csv")], capture_output=True, text=True, cwd=tmp_path, env=env)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert (tmp_path / "run.csv").stat().st_size > 1000
+
+
+@pytest.mark.slow
+def test_the_openmodelica_guides_ssp_command_runs_and_omsimulator_gets_its_stop_time(tmp_path, fmus):
+    """`aspifmu ssp --preset paper --out closed_loop.ssp` as the guide gives it (with the test's
+    FMUs); the archive's stop time is the one the guide passes to OMSimulator's --stopTime."""
+    from aspifmu.cosim.ssp import ssp_experiment
+    text = (ROOT / "docs" / "guides" / "openmodelica.md").read_text(encoding="utf-8")
+    assert "aspifmu ssp --preset paper --out closed_loop.ssp" in text
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(os.path.abspath(p) for p in sys.path if p))
+    own = tmp_path / "fmus"  # a copy: the command may rebuild into its --fmu-dir
+    shutil.copytree(Path(next(iter(fmus.values()))).parent, own)
+    proc = subprocess.run([sys.executable, "-m", "aspifmu", "ssp", "--preset", "paper", "--out", "closed_loop.ssp",
+                           "--fmu-dir", str(own)], capture_output=True, text=True, cwd=tmp_path, env=env)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    _start, stop, step = ssp_experiment(tmp_path / "closed_loop.ssp")
+    assert step == 1e-3
+    for line in omsimulator_lines(text):
+        assert f"--stopTime={stop:g}" in line
