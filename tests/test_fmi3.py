@@ -34,7 +34,7 @@ def test_fmi3_description_is_valid_and_committed(fmus3, model):
                              ("buildDescription.xml", "sources/buildDescription.xml")):
             committed = REPO / "fmu_src" / model / "fmi3" / name
             assert committed.read_text(encoding="utf-8") == zf.read(member).decode("utf-8"), (
-                f"{committed} is stale: run python build.py --fmi-version 3 --update-sources")
+                f"{committed} is stale: run python build.py --update-sources")
         names = zf.namelist()
     assert [n for n in names if n.startswith("binaries/") and not n.endswith("/")] == \
         [f"binaries/x86_64-linux/{model}.so"]

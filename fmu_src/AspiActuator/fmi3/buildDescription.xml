@@ -3,6 +3,7 @@
   <BuildConfiguration modelIdentifier="AspiActuator">
     <SourceFileSet language="C99">
       <SourceFile name="aspi_params.c"/>
+      <SourceFile name="chatter.c"/>
       <SourceFile name="dynamics.c"/>
       <SourceFile name="fmi3_glue_instance.c"/>
       <SourceFile name="fmi3_glue_layer_cosim.c"/>

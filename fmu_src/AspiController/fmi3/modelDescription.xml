@@ -62,6 +62,8 @@
     <Float64 name="piIntegral" valueReference="40" description="mode 2: integral action I of the PI, u_d = xd + tauFf dxd - piKp e - I (0 otherwise)" causality="output" variability="continuous" initial="calculated" unit="um"/>
     <Float64 name="piKp" valueReference="41" description="mode 2: proportional gain in effect at this step (pole placement, pi_baseline.h; 0 otherwise)" causality="output" variability="continuous" initial="calculated"/>
     <Float64 name="piKi" valueReference="42" description="mode 2: integral gain in effect at this step (0 otherwise)" causality="output" variability="continuous" initial="calculated" unit="1/s"/>
+    <Float64 name="chatter" valueReference="50" description="share of the command's step-to-step motion dv that is a period-2 oscillation of the sampled loop, not tracking or sensor noise (0..1; exponentially weighted over 512 steps; warning at 0.3)" causality="output" variability="continuous" initial="calculated"/>
+    <Float64 name="dvRms" valueReference="51" description="rms of the command's increment dv = v_k - v_k-1 per step, over the same 512 steps" causality="output" variability="continuous" initial="calculated" unit="A"/>
     <Boolean name="inFunnel" valueReference="20000" description="false at a sample at which the error had reached or left the funnel (modes 1 and 2: the funnel was then re-initialised; in mode 2 it is only monitored)" causality="output" variability="discrete" initial="calculated"/>
     <Boolean name="saturated" valueReference="20001" description="true in a saturation episode: from a sample cut at vMin or vMax until the command has stayed inside for tauModel" causality="output" variability="discrete" initial="calculated"/>
     <Int32 name="funnelResets" valueReference="10011" description="re-initialisations of the performance function after a funnel exit" causality="output" variability="discrete" initial="calculated"/>
@@ -126,6 +128,8 @@
     <Output valueReference="40" dependencies=""/>
     <Output valueReference="41" dependencies=""/>
     <Output valueReference="42" dependencies=""/>
+    <Output valueReference="50" dependencies=""/>
+    <Output valueReference="51" dependencies=""/>
     <Output valueReference="20000" dependencies=""/>
     <Output valueReference="20001" dependencies=""/>
     <Output valueReference="10011" dependencies=""/>
@@ -157,6 +161,8 @@
     <InitialUnknown valueReference="40" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
     <InitialUnknown valueReference="41" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
     <InitialUnknown valueReference="42" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
+    <InitialUnknown valueReference="50" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
+    <InitialUnknown valueReference="51" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
     <InitialUnknown valueReference="20000" dependencies="0 1 10000 640 100 101 201 10001 301 401 10002 500 501 502 618 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
     <InitialUnknown valueReference="20001" dependencies="0 1 10000 640 100 101 201 10001 301 401 10002 500 501 502 618 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
     <InitialUnknown valueReference="10011" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>

@@ -76,19 +76,16 @@ def build_fmu(model_id: str, out_dir: str | os.PathLike = "build/fmus", force: b
             raise RuntimeError(f"fmu_src/{model_id}/model.c declares modelIdentifier {info.identifier!r}; "
                                f"it must equal its folder name {model_id!r}")
         compiled = c_sources(src, model_id, fmi_version)
-        extra_sources = {}
-        if fmi_version == 3:
-            xml = model_description3_xml(info, initial_dependencies(reader, info))
-            extra_sources["buildDescription.xml"] = build_description_xml(model_id, [p.name for p in compiled])
-        else:
-            xml = model_description_xml(info, [p.name for p in files], initial_dependencies(reader, info))
+        described = _descriptions(src, info, initial_dependencies(reader, info))
+        xml, extra_sources = described[fmi_version]
         fragment = fragment_path.read_text(encoding="utf-8") if fragment_path.is_file() else ""
         doc = documentation_html(info, fragment)
-        if update_sources:
-            committed = model_dir / "fmi3" if fmi_version == 3 else model_dir
-            committed.mkdir(exist_ok=True)
-            for name, text in {"modelDescription.xml": xml, **extra_sources}.items():
-                _write_committed_description(committed / name, text)
+        if update_sources:  # both versions' copies: a change to the table reaches both
+            for version, (text, extra) in described.items():
+                committed = model_dir / "fmi3" if version == 3 else model_dir
+                committed.mkdir(exist_ok=True)
+                for name, content in {"modelDescription.xml": text, **extra}.items():
+                    _write_committed_description(committed / name, content)
         binaries = {}
         for target in targets:
             lib = tmp / target.name / f"{model_id}{target.suffix}"
@@ -112,6 +109,15 @@ def build_fmu(model_id: str, out_dir: str | os.PathLike = "build/fmus", force: b
     return fmu_path
 
 
+def _descriptions(src: Path, info, dependencies) -> dict:
+    """FMI version -> (modelDescription.xml, {other file of sources/: text}) of the table."""
+    model_id = info.identifier
+    fmi2 = model_description_xml(info, [p.name for p in source_files(src, model_id, 2)], dependencies)
+    fmi3 = model_description3_xml(info, dependencies)
+    build3 = build_description_xml(model_id, [p.name for p in c_sources(src, model_id, 3)])
+    return {2: (fmi2, {}), 3: (fmi3, {"buildDescription.xml": build3})}
+
+
 def _write_committed_description(path: Path, xml: str) -> None:
     """Makes ``fmu_src/<Id>/modelDescription.xml`` equal to the generated XML (the
     developer's ``python build.py --update-sources``)."""
@@ -133,9 +139,10 @@ def build_fmus(out_dir: str | os.PathLike = "build/fmus", ids: list[str] | None 
     force : bool
         Rebuild even FMUs whose inputs did not change.
     update_sources : bool
-        Also write the generated ``modelDescription.xml`` to ``fmu_src/<Id>/`` (a developer
-        action: ``python build.py --update-sources``). By default nothing outside
-        `out_dir` is written.
+        Also write the generated ``modelDescription.xml`` to ``fmu_src/<Id>/``, and the FMI 3.0
+        one and ``buildDescription.xml`` to ``fmu_src/<Id>/fmi3/``, whatever `fmi_version`
+        (a developer action: ``python build.py --update-sources``). By default nothing
+        outside `out_dir` is written.
     platforms : str or list of str
         ``"native"`` (the host's platform with ``$CC``, default), ``"all"`` (linux64,
         win64 and darwin64 with the Zig toolchain), or platform names
