@@ -337,7 +337,16 @@ def _identify(v, x, r, c, dt, x0, tau_bounds, R1, p0_min, structure, monotone_to
                             q=lam[1 + n_play:1 + n_play + n_shift], c=template.c,
                             g1=float(lam[-2]) if structure == "aspi" else 0.0,
                             g2=float(lam[-1]) if structure == "aspi" else 0.0, R1=R1)
+    return params, _report(params, lam, Cs, vs, xs, many, x0_hat, dt, tau, bounds, estimate,
+                           p0_at_bound)
 
+
+def _report(params, lam, Cs, vs, xs, many, x0_hat, dt, tau, bounds, estimate, p0_at_bound):
+    """The IdentificationReport of the fitted ``params`` (the solved weights ``lam``)
+    against the records ``xs`` (Cs:
+    their regressor columns; many: several records given; x0_hat: the records' initial states; estimate: tau's, or None
+    for a static fit)."""
+    n_play, R1 = params.n_play, params.R1
     saturation_active = any(bool(np.any(np.abs(C[:, 1 + n_play:] @ lam[1 + n_play:]) >= R1))
                             for C in Cs)
     x_models = []
@@ -369,4 +378,4 @@ def _identify(v, x, r, c, dt, x0, tau_bounds, R1, p0_min, structure, monotone_to
         n_samples=int(x.size), x_model=x_model, e_m=e_m,
         record_starts=starts,
         x0_records=x0_hat if many and dt is not None else None)
-    return params, report
+    return report

@@ -8,6 +8,8 @@ import math
 import os
 import time as _time
 import warnings as _warnings
+from dataclasses import dataclass
+from typing import Dict, List, Tuple
 
 import numpy as np
 
@@ -16,7 +18,6 @@ from .fmu import Instance
 from .fmu import vtype as _vtype
 from .inputs import input_values
 from .stepping import run_steps
-from .system import System
 
 __all__ = ["simulate", "memory_per_step", "output_size", "OutputTooLarge", "DEFAULT_SPIN",
            "MAX_OUTPUT_ROWS", "MAX_OUTPUT_BYTES"]
@@ -99,8 +100,58 @@ def simulate(system, stop_time, step_size, start_time=0.0, algorithm="gauss-seid
 
     Returns a numpy structured array with a ``time`` column and one column per recorded
     variable; row j holds the values at t_(j*k) = start_time + j*k*step_size.
+
+    The parts, in order (as fmpy's simulate_fmu): `_check` (the arguments), `_plan` (the
+    recorded variables, the memory guard, the value slots and the external inputs),
+    `_instantiate` (the instances and their set/get batches), `_initialise` (start values
+    and initialisation in the stepping order), `_run_engine` (the stepping loop and the
+    result) and `_warn_fmu_warnings`.
     """
-    if not isinstance(system, System):
+    run = _check(system, stop_time, step_size, start_time, algorithm, order, rollback,
+                 engine, realtime, spin)
+    plan = _plan(system, run, outputs, output_interval, allow_large_output)
+    slaves = {}
+    t_wall = _time.perf_counter()
+    try:
+        batches = _instantiate(system, plan, slaves, debug_logging)
+        vals = _initialise(system, run, plan, slaves, batches)
+        info = {"order": list(run.order), "steps": run.n, "retries": 0, "substeps": 0}
+        result = _run_engine(run, plan, slaves, batches, vals, max_retries, progress, info)
+        info["wall_time"] = _time.perf_counter() - t_wall
+        if stats is not None:
+            stats.update(info)
+    finally:
+        for nm in reversed(run.names):
+            if nm in slaves:
+                slaves[nm].free()
+        if stats is not None:
+            stats["log"] = {nm: list(sl.log) for nm, sl in slaves.items()}
+    _warn_fmu_warnings(slaves)
+    return result
+
+
+@dataclass(frozen=True)
+class _Run:
+    """The checked arguments: instance names, stepping order, algorithm, engine, the grid
+    (start t0, stop tend, step h, n steps) and the stepping options."""
+
+    names: List[str]
+    order: List[str]
+    algorithm: str
+    engine: str
+    realtime: bool
+    spin: float
+    rollback: bool
+    h: float
+    t0: float
+    tend: float
+    n: int
+
+
+def _check(system, stop_time, step_size, start_time, algorithm, order, rollback, engine,
+           realtime, spin) -> _Run:
+    """The arguments checked and normalised (a ValueError or TypeError says what to fix)."""
+    if not all(hasattr(system, a) for a in ("instances", "connections", "inputs", "order")):
         raise TypeError("simulate: the first argument must be a System")
     if not system.instances:
         raise ValueError("the system has no instances")
@@ -127,7 +178,6 @@ def simulate(system, stop_time, step_size, start_time=0.0, algorithm="gauss-seid
     if n < 1 or abs(n * h - (tend - t0)) > 1e-9 * max(1.0, abs(tend - t0)):
         raise ValueError(f"stop_time - start_time = {tend - t0!r} is not a multiple of "
                          f"step_size = {h!r}")
-
     names = list(system.instances)
     if order is None:
         order = system.order()
@@ -141,22 +191,44 @@ def simulate(system, stop_time, step_size, start_time=0.0, algorithm="gauss-seid
                 raise ValueError(f"rollback=True: instance '{nm}' "
                                  f"({system.instances[nm]['model'].identifier}) cannot get "
                                  "and set its FMU state")
+    return _Run(names, list(order), algorithm, engine, bool(realtime), spin, bool(rollback),
+                h, t0, tend, n)
 
-    # recorded variables
+
+@dataclass
+class _Plan:
+    """The data flow of a run: the recorded variables ``rec`` and the result's dtype,
+    rows and steps per row; the value slot of each variable that is recorded, connected or
+    fed from outside; the external inputs (their keys, slots and values on the grid)."""
+
+    rec: List[Tuple[str, str]]
+    dtype: np.dtype
+    every: int
+    rows: int
+    times: np.ndarray
+    slot: Dict[Tuple[str, str], int]
+    ext_keys: List[Tuple[str, str]]
+    ext_slots: np.ndarray
+    ext: np.ndarray
+
+
+def _recorded(system, outputs):
+    """(instance, variable) of each recorded variable."""
     if outputs is None:
-        rec = [(nm, var) for nm in names
+        rec = [(nm, var) for nm in system.instances
                for var in system.instances[nm]["model"].recordable_outputs()]
     else:
-        rec = []
-        for p in ([outputs] if isinstance(outputs, str) else outputs):
-            inst, v = system._var(p)
-            rec.append((inst, v.name))
+        rec = [(inst, v.name) for inst, v in
+               (system._var(p) for p in ([outputs] if isinstance(outputs, str) else outputs))]
     if len(set(rec)) != len(rec):
         raise ValueError("outputs: a variable is listed twice")
-    # the result (and the external inputs) are held in memory: refuse what cannot fit
-    # before instantiating anything (a typo in the step size, e.g. 1e-9 for 1e-3)
-    dtype = _result_dtype(system, rec)
-    every = _steps_per_row(output_interval, h, n)
+    return rec
+
+
+def _guard_memory(system, run, rec, dtype, every, allow_large_output):
+    """The result's rows; refuses, before anything is instantiated, a result or a run
+    that cannot fit (a typo in the step size, e.g. 1e-9 for 1e-3)."""
+    n, h = run.n, run.h
     rows, nbytes = output_size(n, every, dtype.itemsize)
     if not allow_large_output and (rows > MAX_OUTPUT_ROWS or nbytes > MAX_OUTPUT_BYTES):
         raise OutputTooLarge(
@@ -164,8 +236,8 @@ def simulate(system, stop_time, step_size, start_time=0.0, algorithm="gauss-seid
             f"rows, {nbytes / 1e9:.3g} GB (limit {MAX_OUTPUT_ROWS} rows, "
             f"{MAX_OUTPUT_BYTES / 1e9:.3g} GB): record every k-th step with output_interval "
             "= k * step_size, or pass allow_large_output=True", rows, nbytes, every)
-    need = (n + 1) * memory_per_step(0, len(rec), len(system.inputs), len(names), engine,
-                                     realtime) + nbytes
+    need = (n + 1) * memory_per_step(0, len(rec), len(system.inputs), len(run.names),
+                                     run.engine, run.realtime) + nbytes
     avail = _physical_memory()
     if avail is not None and need > 0.5 * avail:
         raise ValueError(
@@ -173,125 +245,126 @@ def simulate(system, stop_time, step_size, start_time=0.0, algorithm="gauss-seid
             f"{need / 2**30:.3g} GiB, more than half of this machine's memory "
             f"({avail / 2**30:.3g} GiB): use a larger step_size, a shorter run or fewer "
             "outputs")
-    times = t0 + h * np.arange(n + 1)
+    return rows
 
-    # value slots: every variable that is recorded, connected or fed from outside
+
+def _plan(system, run, outputs, output_interval, allow_large_output) -> _Plan:
+    """The recorded variables, the memory guard, the value slots and the external inputs
+    evaluated on the grid."""
+    rec = _recorded(system, outputs)
+    dtype = _result_dtype(system, rec)
+    every = _steps_per_row(output_interval, run.h, run.n)
+    rows = _guard_memory(system, run, rec, dtype, every, allow_large_output)
+    times = run.t0 + run.h * np.arange(run.n + 1)
     slot = {}
-
-    def slot_of(key):
-        if key not in slot:
-            slot[key] = len(slot)
-        return slot[key]
-
-    for key in rec:
-        slot_of(key)
-    for si, sv, _di, _dv in system.connections:
-        slot_of((si, sv))
-    ext_keys = sorted(system.inputs, key=lambda k: (names.index(k[0]), k[1]))
-    ext_slots = np.array([slot_of(k) for k in ext_keys], dtype=np.intp)
+    for key in rec + [(si, sv) for si, sv, _di, _dv in system.connections]:
+        slot.setdefault(key, len(slot))
+    ext_keys = sorted(system.inputs, key=lambda k: (run.names.index(k[0]), k[1]))
+    for key in ext_keys:
+        slot.setdefault(key, len(slot))
+    ext_slots = np.array([slot[k] for k in ext_keys], dtype=np.intp)
     ext_vals = []
     for key in ext_keys:
         vals = input_values(f"{key[0]}.{key[1]}", system.inputs[key], times)
         v = system.instances[key[0]]["model"].variables[key[1]]
         ext_vals.append(vals if _vtype(v) == "Real" else np.round(vals))
-    ext = np.column_stack(ext_vals) if ext_vals else np.zeros((n + 1, 0))
-    del ext_vals
+    ext = np.column_stack(ext_vals) if ext_vals else np.zeros((run.n + 1, 0))
+    return _Plan(rec, dtype, every, rows, times, slot, ext_keys, ext_slots, ext)
 
-    slaves = {}
-    t_wall = _time.perf_counter()
-    try:
-        # instantiate in add order
-        for nm in names:
-            cfg = system.instances[nm]
-            slaves[nm] = Instance(nm, cfg["model"], cfg["intercept"], debug_logging)
-        plans = {}
-        fed = set(system.inputs) | {(c[2], c[3]) for c in system.connections}
-        rec_set = set(rec)
-        for nm in names:
-            s = slaves[nm]
-            model = s.model
-            sets, gets = {}, {}
-            for si, sv, di, dv in system.connections:
-                if di == nm:
-                    v = model.variables[dv]
-                    sets.setdefault(_vtype(v), []).append((v, slot[(si, sv)]))
-            for key in ext_keys:
-                if key[0] == nm:
-                    v = model.variables[key[1]]
-                    sets.setdefault(_vtype(v), []).append((v, slot[key]))
-            for key, sl in slot.items():
-                # outputs (and other read-only variables) are read after each step; fed
-                # inputs are set, and read back only when recorded
-                if key[0] == nm and (key not in fed or key in rec_set):
-                    v = model.variables[key[1]]
-                    gets.setdefault(_vtype(v), []).append((v, sl))
-            plans[nm] = (
-                [s.batch("set", t, [a for a, _ in pairs], [b for _, b in pairs])
-                 for t, pairs in sets.items()],
-                [s.batch("get", t, [a for a, _ in pairs], [b for _, b in pairs])
-                 for t, pairs in gets.items()],
-            )
-        vals = np.zeros(len(slot))
-        # start values of connected inputs' sources are unknown until initialised: use the
-        # destinations' own start values meanwhile
+
+def _instantiate(system, plan, slaves, debug_logging):
+    """Instantiates every instance into ``slaves`` (in add order) and returns {instance:
+    (set batches, get batches)} of the planned slots."""
+    for nm, cfg in system.instances.items():
+        slaves[nm] = Instance(nm, cfg["model"], cfg["intercept"], debug_logging)
+    fed = set(system.inputs) | {(c[2], c[3]) for c in system.connections}
+    rec_set = set(plan.rec)
+    batches = {}
+    for nm, s in slaves.items():
+        model = s.model
+        sets, gets = {}, {}
         for si, sv, di, dv in system.connections:
-            st = system.instances[di]["start"].get(dv)
-            if st is None:
-                st = system.instances[di]["model"].variables[dv].start
-            try:
-                vals[slot[(si, sv)]] = float(st) if st is not None else 0.0
-            except ValueError:
-                vals[slot[(si, sv)]] = float(st.lower() == "true")
-        vals[ext_slots] = ext[0]
+            if di == nm:
+                v = model.variables[dv]
+                sets.setdefault(_vtype(v), []).append((v, plan.slot[(si, sv)]))
+        for key in plan.ext_keys:
+            if key[0] == nm:
+                v = model.variables[key[1]]
+                sets.setdefault(_vtype(v), []).append((v, plan.slot[key]))
+        for key, sl in plan.slot.items():
+            # outputs (and other read-only variables) are read after each step; fed
+            # inputs are set, and read back only when recorded
+            if key[0] == nm and (key not in fed or key in rec_set):
+                v = model.variables[key[1]]
+                gets.setdefault(_vtype(v), []).append((v, sl))
+        batches[nm] = (
+            [s.batch("set", t, [a for a, _ in pairs], [b for _, b in pairs])
+             for t, pairs in sets.items()],
+            [s.batch("get", t, [a for a, _ in pairs], [b for _, b in pairs])
+             for t, pairs in gets.items()],
+        )
+    return batches
 
-        # initialise in the stepping order
-        for nm in order:
-            s = slaves[nm]
-            cfg = system.instances[nm]
-            by_type = {}
-            for var, value in cfg["start"].items():
-                by_type.setdefault(_vtype(s.model.variables[var]), []).append((var, value))
-            for vtype, items in by_type.items():
-                s.set_values(vtype, [a for a, _ in items], [b for _, b in items])
-            s.setup(t0, tend)
-            for io in plans[nm][0]:
-                io.set(s, vals, t0)
-            s.exit_initialization(t0)
-            for io in plans[nm][1]:
-                io.get(s, vals, t0)
 
-        rec_slots = np.array([slot[k] for k in rec], dtype=np.intp)
-        seq = [(slaves[nm], plans[nm][0], plans[nm][1]) for nm in order]
-        info = {"order": list(order), "steps": n, "retries": 0, "substeps": 0}
-        args = (rec_slots, ext, ext_slots, times, h, algorithm == "jacobi", rollback,
-                int(max_retries), progress, info)
-        if engine == "compiled":
-            result = np.empty(rows, dtype=dtype)
-            run_compiled(seq, vals, result, dtype.names[1:], *args, realtime=realtime,
-                         spin=spin, every=every)
-        else:
-            out = np.empty((rows, len(rec)))
-            out[0] = vals[rec_slots]
-            run_steps(seq, vals, out, *args, every=every)
-            result = _result_from_rows(out, dtype)
-            del out
-        result["time"] = times[::every]
-        info["wall_time"] = _time.perf_counter() - t_wall
-        if stats is not None:
-            stats.update(info)
-    finally:
-        for nm in reversed(names):
-            if nm in slaves:
-                slaves[nm].free()
-        if stats is not None:
-            stats["log"] = {nm: list(sl.log) for nm, sl in slaves.items()}
+def _initialise(system, run, plan, slaves, batches):
+    """Sets the start values and initialises the instances in the stepping order; returns
+    the slot values at t0."""
+    vals = np.zeros(len(plan.slot))
+    # start values of connected inputs' sources are unknown until initialised: use the
+    # destinations' own start values meanwhile
+    for si, sv, di, dv in system.connections:
+        st = system.instances[di]["start"].get(dv)
+        if st is None:
+            st = system.instances[di]["model"].variables[dv].start
+        try:
+            vals[plan.slot[(si, sv)]] = float(st) if st is not None else 0.0
+        except ValueError:
+            vals[plan.slot[(si, sv)]] = float(st.lower() == "true")
+    vals[plan.ext_slots] = plan.ext[0]
+    for nm in run.order:
+        s = slaves[nm]
+        by_type = {}
+        for var, value in system.instances[nm]["start"].items():
+            by_type.setdefault(_vtype(s.model.variables[var]), []).append((var, value))
+        for vtype, items in by_type.items():
+            s.set_values(vtype, [a for a, _ in items], [b for _, b in items])
+        s.setup(run.t0, run.tend)
+        for io in batches[nm][0]:
+            io.set(s, vals, run.t0)
+        s.exit_initialization(run.t0)
+        for io in batches[nm][1]:
+            io.get(s, vals, run.t0)
+    return vals
+
+
+def _run_engine(run, plan, slaves, batches, vals, max_retries, progress, info):
+    """The stepping loop of the chosen engine from the initialised ``vals``; returns the
+    structured result."""
+    rec_slots = np.array([plan.slot[k] for k in plan.rec], dtype=np.intp)
+    seq = [(slaves[nm], batches[nm][0], batches[nm][1]) for nm in run.order]
+    args = (rec_slots, plan.ext, plan.ext_slots, plan.times, run.h,
+            run.algorithm == "jacobi", run.rollback, int(max_retries), progress, info)
+    if run.engine == "compiled":
+        result = np.empty(plan.rows, dtype=plan.dtype)
+        run_compiled(seq, vals, result, plan.dtype.names[1:], *args, realtime=run.realtime,
+                     spin=run.spin, every=plan.every)
+    else:
+        out = np.empty((plan.rows, len(plan.rec)))
+        out[0] = vals[rec_slots]
+        run_steps(seq, vals, out, *args, every=plan.every)
+        result = _result_from_rows(out, plan.dtype)
+        del out
+    result["time"] = plan.times[::plan.every]
+    return result
+
+
+def _warn_fmu_warnings(slaves):
+    """The FMUs' warnings of the run as one RuntimeWarning (at the caller of simulate)."""
     warned = [(nm, sl.warnings()) for nm, sl in slaves.items() if sl.warnings()]
     if warned:
         _warnings.warn("FMU warnings during the co-simulation: " + "; ".join(
             f"instance '{nm}': {w[0]}" + (f" (and {len(w) - 1} more)" if len(w) > 1 else "")
-            for nm, w in warned), RuntimeWarning, stacklevel=2)
-
-    return result
+            for nm, w in warned), RuntimeWarning, stacklevel=3)
 
 
 def _result_dtype(system, rec):
