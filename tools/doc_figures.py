@@ -177,9 +177,37 @@ def glue_audit_text(*cells):
                    "violations.\n")
 
 
+SANITIZER_CALLS = 400_000
+FUZZ_COLUMNS = ("calls", "steps_ok", "deserialized_ok", "restored_ok", "errors", "discards", "violations")
+FUZZ_ROW_RE = re.compile(r"^\| (Aspi\w+) \| " + r" \| ".join([r"([\d,]+)"] * len(FUZZ_COLUMNS)) + r" \|$", re.M)
+
+
+def sanitizer_fuzz_table(fmus):
+    """docs/fmu-state.md: random calls (tools/fuzz_fmi2.c, strict) under ASan + UBSan, seed 1."""
+    import glue_audit
+    from chost import SANITIZE
+    out = glue_audit.audit_calls(list(fmus), SANITIZER_CALLS, seed=1, extra=SANITIZE)
+    bad = [m for m, c in out.items() if c["exit"] != 0]
+    if bad:
+        raise RuntimeError(f"the sanitizer run of {bad} failed:\n" + "\n".join(out[m]["stderr"] for m in bad))
+    return sanitizer_fuzz_text(*(str(x) for m, c in out.items() for x in (m, *(c[k] for k in FUZZ_COLUMNS))))
+
+
+def sanitizer_fuzz_text(*cells):
+    """The table from 8 cells per FMU (strings): id and the counts of FUZZ_COLUMNS."""
+    k = 1 + len(FUZZ_COLUMNS)
+    rows = [(cells[i], [int(x.replace(",", "")) for x in cells[i + 1:i + k]]) for i in range(0, len(cells), k)]
+    text = ("| FMU | calls | successful steps | accepted blobs | restores | fmi2Error | fmi2Discard | violations |\n"
+            "|---|---|---|---|---|---|---|---|\n")
+    text += "".join(f"| {m} | " + " | ".join(f"{x:,}" for x in n) + " |\n" for m, n in rows)
+    return text + (f"\n{sum(n[0] for _m, n in rows):,} calls under ASan + UBSan: 0 crashes, 0 sanitizer reports, "
+                   f"{sum(n[6] for _m, n in rows)} violations of the strict checks.\n")
+
+
 BLOCKS = {"simulink_table": simulink_table, "openmodelica_expect": openmodelica_expect,
           "readme_timing": readme_timing, "readme_step_budget": readme_step_budget,
-          "glue_audit_table": glue_audit_table, "baseline_comparison": baseline_comparison}
+          "glue_audit_table": glue_audit_table, "baseline_comparison": baseline_comparison,
+          "sanitizer_fuzz_table": sanitizer_fuzz_table}
 
 
 def _groups(pattern):
@@ -204,6 +232,8 @@ TIMINGS = {
     # deterministic (seeded), but minutes long and moved by any change of the glue
     "glue_audit_table": (lambda text: tuple(c for m in AUDIT_ROW_RE.finditer(text) for c in m.groups()) or None,
                          glue_audit_text, slice(0, 0)),
+    "sanitizer_fuzz_table": (lambda text: tuple(c for m in FUZZ_ROW_RE.finditer(text) for c in m.groups()) or None,
+                             sanitizer_fuzz_text, slice(0, 0)),
 }
 FILES = ["README.md", *sorted(str(p.relative_to(ROOT)) for p in (ROOT / "docs").rglob("*.md"))]
 
