@@ -69,6 +69,7 @@ def test_claims_hold_and_the_rows_are_complete(result):
         for mode in (1, 2):
             v = result.values[case.name][mode]
             assert 0.0 <= v["chatter"] <= 1.0 and v["dv_rms"] > 0 and v["resets"] >= 0
+            assert 0.0 <= v["chatter_fmu"] <= 1.0
             if case.name in ("ideal", "steps") or case.name.startswith("tau"):
                 assert v["late_e"] == pytest.approx(v["late_true"], abs=1e-12)  # ideal sensor
 
@@ -86,5 +87,6 @@ def test_readme_section_is_what_the_experiment_measures(result):
     wins = result.wins("late_true", baseline.EVEN_BELOW)
     assert wins[1] == ("preisach",)
     assert result.values["preisach"][1]["chatter"] > 0.3
+    assert result.values["preisach"][1]["chatter_fmu"] > 0.3  # the FMU's own measure agrees
     quiet = result.wins("dv_rms")[2]
     assert {"noise0.01", "noise0.05", "saturation"} <= set(quiet)

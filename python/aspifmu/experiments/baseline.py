@@ -22,7 +22,9 @@ noise-free); the time of the first funnel exit; funnelResets; rms dv, the rms of
 current's change per step after the first second; chatter, the fraction of the current's
 step-to-step motion that is a period-2 oscillation (the measure of the controller's
 chatter output, (B - 3C/2) / (A + B) with A, B, C the mean squares of dv_k + dv_k-1,
-dv_k - dv_k-1 and dv_k - dv_k-2, over the samples after the first second). A controller
+dv_k - dv_k-1 and dv_k - dv_k-2, over the samples after the first second); and the largest
+value after the first second of the controller's own chatter output (the same measure,
+exponentially weighted over 512 steps, docs/model.md §8.7). A controller
 "wins" a column in a case when its value is less than 0.8 times the other's (both at or
 below 1e-4 um: even).
 """
@@ -117,7 +119,8 @@ def metrics(track, tau, x0):
             "first_exit": float(t[exits[0]]) if len(exits) else None,
             "resets": int(track["funnelResets"][-1]),
             "dv_rms": float(np.sqrt(np.mean(dv ** 2))),
-            "chatter": chatter(track["v"], t)}
+            "chatter": chatter(track["v"], t),
+            "chatter_fmu": float(np.max(track["chatter"][t >= SETTLE]))}
 
 
 def winner(one, two, floor=0.0):
@@ -145,10 +148,12 @@ def _run_case(fmus, case, mode):
         # funnel exits and saturation are this experiment's results, not faults
         warnings.filterwarnings("ignore", message=r"(?s)FMU warnings", category=RuntimeWarning)
         res, track = run_loop(fmus, dict(ctrl, x=case.x0), plant, case.reference, STOP, STEP)
-    out = np.empty(len(track), dtype=track.dtype.descr + [("funnelResets", np.int32)])
+    out = np.empty(len(track), dtype=track.dtype.descr + [("funnelResets", np.int32),
+                                                           ("chatter", float)])
     for name in track.dtype.names:
         out[name] = track[name]
     out["funnelResets"] = res["controller.funnelResets"][1:]
+    out["chatter"] = res["controller.chatter"][1:]
     return out
 
 
@@ -182,12 +187,12 @@ def _rows(values):
             v = values[case.name][mode]
             rows.append((case.label, label, _fmt(v["late_e"]), _fmt(v["late_true"]),
                          _fmt(v["first_exit"], " s"), _fmt(v["resets"]), _fmt(v["dv_rms"]),
-                         _fmt(v["chatter"])))
+                         _fmt(v["chatter"]), _fmt(v["chatter_fmu"])))
     return tuple(rows)
 
 
 COLUMNS = ("case", "controller", "late max |e| (µm)", "late max |true e| (µm)", "first exit",
-           "funnelResets", "rms Δv (A/step)", "chatter")
+           "funnelResets", "rms Δv (A/step)", "chatter", "chatter output, max")
 
 
 def _labels(names):

@@ -86,14 +86,15 @@ def identified_model(step=PAPER.step, duration=10.0):
 def closed_loop(fmus, controller_start, reference, stop_time, step, tau=PAPER.tau, x0=0.0):
     """The controller FMU (start values ``controller_start``; its x is set to x0) around a
     fresh PreisachActuator; returns the tracking array of ``closed_loop.run_loop``'s fields
-    that a Python plant has (time, x, xd, e, v, u, inFunnel, funnelResets)."""
+    that a Python plant has (time, x, xd, e, v, u, inFunnel) and the controller's funnelResets
+    and chatter."""
     plant = PreisachActuator(tau=tau, x0=x0)
     n = int(round(stop_time / step))
     t = step * np.arange(n)
     xd, dxd = reference.xd(t), reference.dxd(t)
     out = np.empty(n, dtype=[("time", float), ("x", float), ("xd", float), ("e", float),
                              ("v", float), ("u", float), ("inFunnel", bool),
-                             ("funnelResets", np.int32)])
+                             ("funnelResets", np.int32), ("chatter", float)])
     with tempfile.TemporaryDirectory() as unzip_root:
         model = ExtractedFMU(fmu_path(fmus, CONTROLLER), unzip_root)
         inst = Instance("controller", model)
@@ -106,9 +107,9 @@ def closed_loop(fmus, controller_start, reference, stop_time, step, tau=PAPER.ta
             inst.exit_initialization(0.0)
             vr = lambda names: (ctypes.c_uint * len(names))(  # noqa: E731
                 *[model.variables[n].valueReference for n in names])
-            in_vr, out_vr = vr(["x", "xd", "dxd"]), vr(["v"])
+            in_vr, out_vr = vr(["x", "xd", "dxd"]), vr(["v", "chatter"])
             flag_vr, count_vr = vr(["inFunnel"]), vr(["funnelResets"])
-            inputs, v = (ctypes.c_double * 3)(), (ctypes.c_double * 1)()
+            inputs, v = (ctypes.c_double * 3)(), (ctypes.c_double * 2)()
             flag, count = (ctypes.c_int * 1)(), (ctypes.c_int * 1)()
             fns, c = inst.fns, inst.component
             x = float(x0)
@@ -116,10 +117,10 @@ def closed_loop(fmus, controller_start, reference, stop_time, step, tau=PAPER.ta
                 inputs[0], inputs[1], inputs[2] = x, xd[k], dxd[k]
                 fns["fmi2SetReal"](c, in_vr, 3, inputs)
                 inst.check("fmi2DoStep", fns["fmi2DoStep"](c, t[k], step, 1), t[k])
-                fns["fmi2GetReal"](c, out_vr, 1, v)
+                fns["fmi2GetReal"](c, out_vr, 2, v)
                 fns["fmi2GetBoolean"](c, flag_vr, 1, flag)
                 fns["fmi2GetInteger"](c, count_vr, 1, count)
-                out[k] = (t[k], x, xd[k], x - xd[k], v[0], 0.0, bool(flag[0]), count[0])
+                out[k] = (t[k], x, xd[k], x - xd[k], v[0], 0.0, bool(flag[0]), count[0], v[1])
                 x, out["u"][k] = plant.step(v[0], step)
         finally:
             inst.free()
