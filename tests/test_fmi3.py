@@ -208,3 +208,32 @@ def test_an_ssp_of_fmi3_fmus_validates_and_runs_as_the_fmi2_one(fmus3, fmus, tmp
         steps = presets.from_dict({**presets.load("paper").to_dict(),
                                    "reference": {"kind": "steps", "times": [1.0], "levels": [2.0]}})
         write_ssp(tmp_path / "steps.ssp", steps, fmus=fmus3)
+
+
+@pytest.mark.slow
+def test_fmpy_compile_rebuilds_each_fmi3_fmu_from_its_sources(fmus3, tmp_path):
+    """sources/ with buildDescription.xml is complete: fmpy compile (CMake) rebuilds the
+    binary from it alone, and the rebuilt FMU computes the same bits."""
+    import os
+    import subprocess
+    import sys
+    import sysconfig
+
+    path = os.pathsep.join([sysconfig.get_path("scripts"), os.environ.get("PATH", "")])
+    t = np.arange(0.0, 1.0, 1e-3)
+    kw = {"AspiActuator": dict(input=_inputs("v", t, 4 * np.sin(3 * t)), output=["x", "u"]),
+          "AspiController": dict(input=_inputs("xd", t, 5 * np.sin(t)), output=["v", "e"]),
+          "AspiReference": dict(output=["xd", "dxd"])}
+    for model, fmu in fmus3.items():
+        rebuilt = tmp_path / fmu.name
+        with zipfile.ZipFile(fmu) as src, zipfile.ZipFile(rebuilt, "w") as dst:
+            for item in src.infolist():
+                if not item.filename.startswith("binaries/"):
+                    dst.writestr(item, src.read(item))
+        proc = subprocess.run([sys.executable, "-m", "fmpy", "compile", str(rebuilt)], cwd=tmp_path,
+                              capture_output=True, text=True, env=dict(os.environ, PATH=path))
+        assert proc.returncode == 0, proc.stdout + proc.stderr
+        runs = [simulate_fmu(str(f), stop_time=1.0, step_size=1e-3, output_interval=1e-3, **kw[model])
+                for f in (rebuilt, fmu)]
+        for name in kw[model]["output"]:
+            assert np.array_equal(runs[0][name], runs[1][name]), (model, name)
