@@ -2,6 +2,7 @@
 
 ``fmus``: dict model id -> path of the built .fmu (every fmu_src/<Id>/model.c).
 ``all_fmus``: the same built with ``platforms="all"`` (linux64, win64, darwin64; zig).
+``params_file``, ``built_dir``: the non-twin data set identified, and its FMUs built.
 The build does not touch fmu_src/ (update_sources=False), so that the test comparing the
 committed modelDescription.xml with the generated one can catch drift.
 
@@ -46,6 +47,27 @@ def all_fmus(tmp_path_factory):
 
     out = tmp_path_factory.mktemp("fmus-all")
     return build_fmus(out, platforms="all", update_sources=False)
+
+
+@pytest.fixture(scope="session")
+def params_file(tmp_path_factory):
+    """The parameter file ``aspifmu identify`` makes of the shipped non-twin data set."""
+    from aspifmu.cli import main
+
+    out = tmp_path_factory.mktemp("identify") / "params.json"
+    assert main(["identify", str(HERE.parent / "examples" / "data" / "nontwin.csv"),
+                 "--out", str(out)]) == 0
+    return out
+
+
+@pytest.fixture(scope="session")
+def built_dir(params_file, tmp_path_factory):
+    """The folder ``aspifmu build --params`` makes of `params_file`."""
+    from aspifmu.cli import main
+
+    out = tmp_path_factory.mktemp("built")
+    assert main(["build", "--params", str(params_file), "--out", str(out)]) == 0
+    return out
 
 
 @pytest.fixture(autouse=True)

@@ -16,20 +16,6 @@ def fmu_dir(fmus):
     return str(Path(fmus["AspiActuator"]).parent)
 
 
-@pytest.fixture(scope="module")
-def params_file(tmp_path_factory):
-    out = tmp_path_factory.mktemp("identify") / "params.json"
-    assert main(["identify", str(DATA), "--out", str(out)]) == 0
-    return out
-
-
-@pytest.fixture(scope="module")
-def built_dir(params_file, tmp_path_factory):
-    out = tmp_path_factory.mktemp("built")
-    assert main(["build", "--params", str(params_file), "--out", str(out)]) == 0
-    return out
-
-
 def test_identify_prints_and_writes_the_parameter_file(params_file, capsys):
     params = ActuatorParameters.load(params_file)
     assert params.tau is not None and params.structure["rule"] == "range"

@@ -42,7 +42,7 @@ def run(args):
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    fmus = build_or_reuse_fmus(args.fmu_dir or out / "fmus", args.rebuild)
+    fmus = build_or_reuse_fmus(args.fmu_dir or out / "fmus", args.rebuild, use_as_is=None)
     results = experiments.run_all(fmus, progress=None)
     runtime = time.perf_counter() - t0
     path = report.write_report(results, out, runtime=runtime, fmus=fmus,

@@ -9,13 +9,17 @@ mode 0: the inverse compensator alone (it ignores x); mode 2: the inverse + feed
 baseline (docs/model.md §8.6). Writes every output of both
 instances as CSV (--out) and prints a summary.
 
-Start values, each layer overriding the one before: the run of the paper (tau = 0.1 s,
-x(0) = 1.8 um, 45 s, step 1e-3 s), the preset (--preset, aspifmu.presets), the parameter
-files (--params for both FMUs, --plant-params / --controller-params for one; files of
-aspifmu identify, aspifmu.paramfile), the options given explicitly. With --fmus DIR the FMUs
-in DIR are used as they are (e.g. from aspifmu build --params) and only the preset, files
-and options given are set: without them the run uses the FMUs' own defaults and the
-controller's DefaultExperiment step and stop time.
+The run, one rule for every way of giving the FMUs (docs/presets.md, "What a run is
+made of"): the FMUs' own defaults -- start values, and the step and stop time of the
+controller's DefaultExperiment (the project's FMUs: the paper's actuator, tau = 0.1 s,
+1e-3 s, 45 s) -- with the paper's experiment, x(0) = 1.8 um (plant x0, controller x) and
+xd = 5 sin t um; then, each layer overriding the one before: --params (the start values
+of the actuator of the file and the step that `aspifmu build --params` gives its FMUs, so
+that ``--params P`` and ``--fmus DIR`` built from P are the same run), the preset
+(--preset, aspifmu.presets), --plant-params / --controller-params (start values only), the
+options given explicitly. --fmus DIR takes the FMUs in DIR as they are (e.g. from
+``aspifmu build --params``); --fmu-dir DIR (default build/fmus) is where the project's
+FMUs are built and reused, and refuses a folder holding other FMUs (use --fmus for them).
 
 --output-interval S records one row every S seconds (a multiple of the step). A run whose
 result would exceed 10 million rows or 2^30 bytes (aspifmu.cosim.master.MAX_OUTPUT_ROWS,
@@ -39,7 +43,7 @@ import numpy as np
 
 from ..cosim.master import DEFAULT_SPIN, MAX_OUTPUT_BYTES, MAX_OUTPUT_ROWS, OutputTooLarge
 from ..run import PAPER, SENSOR
-from ._common import DeprecatedOption, build_or_reuse_fmus
+from ._common import DeprecatedOption, build_or_reuse_fmus, fmus_as_they_are
 
 __all__ = ["add_parser", "run"]
 
@@ -75,14 +79,21 @@ def add_parser(subparsers):
     s.add_argument("--mode", type=int, choices=(0, 1, 2), default=None,
                    help="controller mode: 0 compensator only, 1 adaptive control (default), "
                    "2 inverse + feedforward + PI baseline")
-    s.add_argument("--stop-time", type=float, default=None, help=f"s (default {PAPER.stop_time:g})")
-    s.add_argument("--step", type=float, default=None, help=f"communication step in s (default {PAPER.step:g})")
+    s.add_argument("--stop-time", type=float, default=None,
+                   help="s (default: the controller's DefaultExperiment, "
+                   f"{PAPER.stop_time:g} s for the project's FMUs)")
+    s.add_argument("--step", type=float, default=None,
+                   help="communication step in s (default: the controller's DefaultExperiment, "
+                   f"{PAPER.step:g} s for the project's FMUs; with --params that of FMUs built "
+                   "from it)")
     s.add_argument("--algorithm", choices=("gauss-seidel", "jacobi"), default=None)
     s.add_argument("--amplitude", type=float, default=None,
                    help=f"reference amplitude in um (default {PAPER.amplitude:g})")
     s.add_argument("--frequency", type=float, default=None,
                    help="reference frequency in Hz (default: 1/(2 pi) in modes 1 and 2, as xd = 5 sin t; 1 in mode 0)")
-    s.add_argument("--tau", type=float, default=None, help=f"actuator time constant in s (default {PAPER.tau:g})")
+    s.add_argument("--tau", type=float, default=None,
+                   help=f"actuator time constant in s (default: the FMU's, {PAPER.tau:g} for the "
+                   "project's)")
     s.add_argument("--x0", type=float, default=None, help=f"initial displacement in um (default {PAPER.x0:g})")
     s.add_argument("--weight-scale", type=float, default=1.0,
                    help="scale the actuator's true weights p0, p, q (model mismatch; default 1)")
@@ -91,7 +102,9 @@ def add_parser(subparsers):
                    help="sensor quantisation in um (default 0; the experiment's: "
                    f"{SENSOR.resolution:g})")
     s.add_argument("--seed", type=int, default=None, help="noise seed (default 1)")
-    s.add_argument("--fmu-dir", default="build/fmus", help="where the FMUs are built (default build/fmus)")
+    s.add_argument("--fmu-dir", default="build/fmus",
+                   help="where the project's FMUs are built and reused (default build/fmus); "
+                   "a folder of other FMUs is refused, use --fmus for those")
     s.add_argument("--out", default="simulation.csv", help="result CSV (default simulation.csv)")
     s.add_argument("--output-interval", type=float, default=None, metavar="S",
                    help="record every S seconds only (a multiple of the step; default: "
@@ -138,8 +151,11 @@ def _controller_file(path):
 
 def _setup(args):
     """(fmus, plant start values, controller start values, reference, stop, step,
-    algorithm) from the layers of the module docstring."""
+    algorithm) by the rule of the module docstring."""
+    from fmpy import read_model_description
+
     from .. import paper_parameters, presets, start_values
+    from ..fmubuild.actuator import actuator_step
     from ..paramfile import ActuatorParameters
     from ..reference import Sine
 
@@ -153,25 +169,19 @@ def _setup(args):
         if given:
             raise ValueError(f"{', '.join(given)}: set the twin AspiActuator, not --plant-fmu "
                              "(which runs on its own start values); drop them")
-    prebuilt = args.fmus is not None
-    if prebuilt:
-        from fmpy import read_model_description
-        folder = Path(args.fmus)
-        fmus = {m: str(folder / f"{m}.fmu") for m in ("AspiActuator", "AspiController")}
-        for model_id, path in fmus.items():
-            if args.plant_fmu and model_id == "AspiActuator":
-                continue
-            if not Path(path).is_file():
-                raise ValueError(f"--fmus {folder}: no {Path(path).name} there "
-                                 "(aspifmu build --params ... --out DIR makes both)")
-        exp = read_model_description(fmus["AspiController"]).defaultExperiment
-        run = {"stop_time": float(exp.stopTime), "step": float(exp.stepSize)}
-        plant, ctrl = {}, {}
+    ids = ("AspiActuator", "AspiController")
+    if args.fmus is not None:  # the plant of --plant-fmu replaces the folder's actuator
+        fmus = fmus_as_they_are(args.fmus, [m for m in ids
+                                            if not (args.plant_fmu and m == "AspiActuator")])
     else:
-        fmus = build_or_reuse_fmus(args.fmu_dir)
-        run = {"stop_time": PAPER.stop_time, "step": PAPER.step}
-        plant = {**PAPER.plant_start(), "seed": 1}
-        ctrl = {"mode": 1, "x": PAPER.x0}
+        fmus = build_or_reuse_fmus(args.fmu_dir, ids=list(ids))
+    exp = read_model_description(fmus["AspiController"]).defaultExperiment
+    run = {"stop_time": float(exp.stopTime), "step": float(exp.stepSize)}
+    plant = {"x0": PAPER.x0}
+    ctrl = {"x": PAPER.x0}
+    if args.params:  # the run of the FMUs built from it: their defaults and their step
+        actuator = ActuatorParameters.load(args.params)
+        run["step"] = actuator_step(actuator, fmus["AspiController"])
     reference, algorithm = None, "gauss-seidel"
     if args.preset:
         p = presets.load(args.preset)

@@ -54,7 +54,7 @@ def run(args):
     if args.batch_size is not None and args.batch_size < 1:
         raise ValueError(f"--batch-size {args.batch_size}: need at least one run per task")
     spec = load_spec(args.spec)
-    fmus = build_or_reuse_fmus(args.fmu_dir)
+    fmus = build_or_reuse_fmus(args.fmu_dir, use_as_is=None)
     outcome = run_sweep(spec, args.out, fmus, workers=args.workers, scheduler=args.scheduler,
                         resume=args.resume, keep_trajectories=args.keep_trajectories,
                         batch_size=args.batch_size, progress=not args.no_progress)

@@ -24,13 +24,15 @@ model's fragment ``fmu_src/<Id>/documentation.html`` and the sections of
 ``version``, ``copyright`` and ``license`` come from the package (`metadata`).
 
 ``build_fmus()`` rebuilds an FMU only when one of its inputs (sources, fragment, this
-package, compilers, platforms) changed, or when ``force`` is set.
+package, compilers, platforms) changed, or when ``force`` is set, and never replaces an
+``<Id>.fmu`` it did not write (its stamp records the FMU's hash).
 
 Modules: `sources` (finding the sources), `cflags` (the compiler flags, also read by
 setup.py), `compiler` (``$CC`` and zig), `platforms`, `table` (the table reader),
 `dependencies` (initial dependencies), `units`, `description` (the XML),
 `documentation` (the HTML, with the shared text ``interface.html``), `metadata`
-(version, license, model sections), `archive` (zip and stamp), `builder`.
+(version, license, model sections), `archive` (zip and stamp), `builder`, `cache` (the
+commands' build folder, which never replaces an FMU it did not build).
 """
 from .builder import build_fmu, build_fmus, version_folders
 from .description import LOG_CATEGORIES, model_description_xml

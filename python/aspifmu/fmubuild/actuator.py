@@ -31,7 +31,7 @@ from .builder import build_fmu
 from .defaults import HEADER_NAME, PAPER, FmuDefaults, defaults_header, guid_for
 from .sources import fmu_src_dir, model_ids
 
-__all__ = ["build_actuator_fmus", "fmu_defaults"]
+__all__ = ["actuator_step", "build_actuator_fmus", "fmu_defaults"]
 
 
 def fmu_defaults(params: ActuatorParameters) -> FmuDefaults:
@@ -63,10 +63,11 @@ inside the model's monotone range); default step {d.step!r} s.{tau_note}</p>
 """
 
 
-def _controller_step_limit(fmu_path: Path) -> "float | None":
+def _controller_step_limit(fmu_path: Path, start: "dict | None" = None) -> "float | None":
     """The smaller of the controller's derived step limits (its outputs stepLimit, without
     a sample of delay, and stepLimitDelayed, with one; docs/timescale.md) for its own
-    defaults, read after initialisation with no start value set; None if it has none."""
+    defaults with the start values `start`, read after initialisation; None if it has
+    none."""
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
 
@@ -79,6 +80,12 @@ def _controller_step_limit(fmu_path: Path) -> "float | None":
                     modelIdentifier=md.coSimulation.modelIdentifier, instanceName="limit")
     try:
         fmu.instantiate()
+        for name, value in (start or {}).items():
+            v = next(v for v in md.modelVariables if v.name == name)
+            if v.type == "Real":
+                fmu.setReal([v.valueReference], [float(value)])
+            else:
+                fmu.setInteger([v.valueReference], [int(value)])
         fmu.setupExperiment(startTime=0.0)
         fmu.enterInitializationMode()
         fmu.exitInitializationMode()
@@ -86,6 +93,19 @@ def _controller_step_limit(fmu_path: Path) -> "float | None":
     finally:
         fmu.freeInstance()
         shutil.rmtree(unzipped, ignore_errors=True)
+
+
+def _step_rule(params: ActuatorParameters, limit: "float | None") -> float:
+    step = params.default_step()
+    return nice_step(limit) if limit is not None and limit < step else step
+
+
+def actuator_step(params: ActuatorParameters, controller_fmu: "str | os.PathLike") -> float:
+    """The DefaultExperiment step that `build_actuator_fmus` gives the FMUs of `params`,
+    found with the project's `controller_fmu` set to the actuator of `params` (the same
+    rule: ``aspifmu simulate --params P`` runs at the step of ``--fmus`` built from P)."""
+    return _step_rule(params, _controller_step_limit(Path(controller_fmu),
+                                                     params.controller_start_values()))
 
 
 def build_actuator_fmus(params: ActuatorParameters, out_dir: "str | os.PathLike", fmi_version: int = 2
@@ -96,7 +116,7 @@ def build_actuator_fmus(params: ActuatorParameters, out_dir: "str | os.PathLike"
     The DefaultExperiment step is params.default_step() (tau / 20, rounded down to 1, 2 or
     5 times a power of ten), lowered to the same rounding of the controller's derived
     step limit when that is smaller: a first build of the controller reports the limit for
-    exactly these defaults."""
+    exactly these defaults (`actuator_step`)."""
     d = fmu_defaults(params)
     src = fmu_src_dir()
     with tempfile.TemporaryDirectory(prefix="aspifmu-params-") as tmp:
@@ -109,8 +129,9 @@ def build_actuator_fmus(params: ActuatorParameters, out_dir: "str | os.PathLike"
                           update_sources=False, src=staged)
         limit = _controller_step_limit(probe)
         note = params.step_note()
-        if limit is not None and limit < d.step:
-            d = dataclasses.replace(d, step=nice_step(limit))
+        step = _step_rule(params, limit)
+        if step != d.step:
+            d = dataclasses.replace(d, step=step)
             header.write_text(defaults_header(d), encoding="utf-8")
             if params.sample_time is not None and d.step < params.sample_time:
                 note = (f"default step {d.step:g} s is below the data's sample time "
@@ -124,5 +145,5 @@ def build_actuator_fmus(params: ActuatorParameters, out_dir: "str | os.PathLike"
             fragment = staged / model_id / "documentation.html"
             old = fragment.read_text(encoding="utf-8") if fragment.is_file() else ""
             fragment.write_text(old + section, encoding="utf-8")
-        return {m: build_fmu(m, out_dir, force=True, update_sources=False, src=staged, fmi_version=fmi_version)
-                for m in ids}
+        return {m: build_fmu(m, out_dir, force=True, update_sources=False, src=staged,
+                             fmi_version=fmi_version, recipe="params") for m in ids}

@@ -7,7 +7,7 @@ import tempfile
 import zipfile
 from pathlib import Path
 
-from .archive import build_digest, zip_add
+from .archive import build_digest, file_sha256, read_stamp, write_stamp, zip_add
 from .compiler import native_compiler
 from .dependencies import initial_dependencies
 from .description import model_description_xml
@@ -18,7 +18,8 @@ from .platforms import Platform, resolve_platforms
 from .sources import c_sources, fmu_src_dir, include_dirs, model_ids, source_files
 from .table import build_table_reader, read_model
 
-__all__ = ["build_fmu", "build_fmus", "version_folders"]
+__all__ = ["build_fmu", "build_fmus", "built_here", "current_digest", "platform_spec",
+           "version_folders"]
 
 
 def version_folders(out: str | os.PathLike, fmi_version: str | int) -> dict[int, Path]:
@@ -38,13 +39,22 @@ def _toolchains(platforms: list[Platform]) -> list[str]:
 
 def build_fmu(model_id: str, out_dir: str | os.PathLike = "build/fmus", force: bool = False,
               update_sources: bool = False, src: Path | None = None,
-              platforms: str | list[str] = "native", fmi_version: int = 2) -> Path:
+              platforms: str | list[str] = "native", fmi_version: int = 2,
+              recipe: str = "fmu_src") -> Path:
     """Builds one FMU (see `build_fmus`); writes only into `out_dir` unless `update_sources`.
+    `recipe` goes into the stamp (`aspifmu.fmubuild.archive`): ``"fmu_src"`` when `src` is
+    the project's sources as they are, ``"params"`` for ``aspifmu build --params``.
 
     Returns
     -------
     Path
         ``<out_dir>/<model_id>.fmu``.
+
+    Raises
+    ------
+    RuntimeError
+        When ``<out_dir>/<model_id>.fmu`` exists and this package did not write it (no
+        stamp, or the file changed since): it is never replaced.
     """
     src = fmu_src_dir() if src is None else Path(src)
     model_dir = src / model_id
@@ -57,15 +67,16 @@ def build_fmu(model_id: str, out_dir: str | os.PathLike = "build/fmus", force: b
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     fmu_path = out_dir / f"{model_id}.fmu"
-    stamp = out_dir / f".{model_id}.stamp"
+    stamp = read_stamp(out_dir, model_id)
+    if fmu_path.exists() and not built_here(fmu_path, stamp):
+        raise RuntimeError(f"{fmu_path} was not built there by aspifmu (or has changed "
+                           "since); it is not replaced: move it away or build into another "
+                           "folder")
     files = source_files(src, model_id, fmi_version)
     fragment_path = model_dir / "documentation.html"
-    package_files = [repo_file("LICENSE"), model_doc_path(),
-                     Path(__file__).resolve().parent.parent / "_version.py"]
-    digest = build_digest(model_id, files, [fragment_path] + package_files,
-                          [f"FMI {fmi_version}.0"] + _toolchains(targets))
-    if not (force or update_sources) and fmu_path.is_file() and stamp.is_file() \
-            and stamp.read_text().strip() == digest:
+    digest = _digest(model_id, src, files, targets, fmi_version)
+    if not (force or update_sources) and fmu_path.is_file() and stamp is not None \
+            and stamp.digest == digest:
         return fmu_path
 
     with tempfile.TemporaryDirectory(prefix=f"aspifmu-{model_id}-") as tmp:
@@ -105,7 +116,8 @@ def build_fmu(model_id: str, out_dir: str | os.PathLike = "build/fmus", force: b
             zip_add(zf, "documentation/index.html", doc.encode("utf-8"))
             zip_add(zf, LICENSE_FILE, license_text().encode("utf-8"))
         shutil.move(str(tmp_fmu), str(fmu_path))
-    stamp.write_text(digest + "\n")
+    write_stamp(out_dir, model_id, digest, recipe, [platform_spec(t) for t in targets],
+                fmu_path, fmi_version)
     return fmu_path
 
 
@@ -116,6 +128,34 @@ def _descriptions(src: Path, info, dependencies) -> dict:
     fmi3 = model_description3_xml(info, dependencies)
     build3 = build_description_xml(model_id, [p.name for p in c_sources(src, model_id, 3)])
     return {2: (fmi2, {}), 3: (fmi3, {"buildDescription.xml": build3})}
+
+
+def _digest(model_id, src, files, targets, fmi_version):
+    package_files = [repo_file("LICENSE"), model_doc_path(),
+                     Path(__file__).resolve().parent.parent / "_version.py"]
+    return build_digest(model_id, files, [src / model_id / "documentation.html"] + package_files,
+                        [f"FMI {fmi_version}.0"] + _toolchains(targets))
+
+
+def platform_spec(target: Platform) -> str:
+    """The name `resolve_platforms` reads back as ``target``."""
+    return "native" if target.native else target.name
+
+
+def built_here(fmu_path: Path, stamp) -> bool:
+    """Whether the FMU at `fmu_path` is the one a build of this package wrote beside
+    `stamp` (a stamp of aspifmu 0.2, without the FMU's hash, counts as such)."""
+    if stamp is None or not fmu_path.is_file():
+        return False
+    return stamp.sha256 is None or stamp.sha256 == file_sha256(fmu_path)
+
+
+def current_digest(model_id: str, platforms, fmi_version: int = 2, src: Path | None = None) -> str:
+    """The digest a build of `model_id` from `src` (default fmu_src) for `platforms`
+    and FMI `fmi_version` would stamp now."""
+    src = fmu_src_dir() if src is None else Path(src)
+    return _digest(model_id, src, source_files(src, model_id, fmi_version),
+                   resolve_platforms(list(platforms), fmi_version), fmi_version)
 
 
 def _write_committed_description(path: Path, xml: str) -> None:
