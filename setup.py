@@ -6,9 +6,10 @@ Two things need code here:
   project's strict flags, so that -Werror applies to our C files only and not to the
   code Cython generates for aspifmu._core, which links that library.
 * The whole fmu_src/ tree is copied into the package as aspifmu/_fmu_src/, and LICENSE and
-  docs/model.md (which the FMUs carry) as aspifmu/_data/, so that an installed
-  (non-editable) package can still build the FMUs. Editable installs skip the copies:
-  aspifmu.fmubuild finds them in the checkout.
+  docs/model.md (which the FMUs carry) and the non-twin data set (examples/data/, which
+  `aspifmu reproduce` fits) as aspifmu/_data/, so that an installed (non-editable)
+  package can still build the FMUs and run the main job. Editable installs skip the
+  copies: the package finds them in the checkout (aspifmu.fmubuild.metadata.repo_file).
 """
 import os
 import runpy
@@ -24,7 +25,11 @@ from setuptools.command.build_py import build_py as _build_py
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 FMU_SRC = "fmu_src"
-FMU_DATA = ["LICENSE", os.path.join("docs", "model.md")]  # shipped as aspifmu/_data/<name>
+# repository files the installed package needs, shipped as aspifmu/_data/<name>: LICENSE and
+# docs/model.md (every FMU carries them), the non-twin data set (the main job fits it)
+FMU_DATA = ["LICENSE", os.path.join("docs", "model.md"),
+            os.path.join("examples", "data", "nontwin.csv"),
+            os.path.join("examples", "data", "nontwin_truth.json")]
 CORE_DIR = os.path.join(FMU_SRC, "sources")
 CORE_SOURCES = [os.path.join(CORE_DIR, name + ".c")
                 for name in ("aspi_params", "hysteresis", "inverse", "dynamics", "chatter")]

@@ -68,8 +68,6 @@ def _number_after(word, text):
 
 def _check_issue10_report(report, out):
     """The report makes the PI-versus-ASPI case honestly (issue 10's Must show)."""
-    from aspifmu.experiments import datasets
-
     claims = _claims_table(report)
     # no row whose paper value comes from hardware is marked as holding
     hardware = [c for c in claims if c["paper (hardware)"]]
@@ -84,8 +82,7 @@ def _check_issue10_report(report, out):
     assert "## Assumptions" in top and "tau = 0.1 s" in top
     assert "paper gives no time constant" in top and "controller gains fit it" in top
     # identification: PI and ASPI model errors on the same data, for each data set
-    sets = ["the paper's actuator"] + (["the non-twin actuator"]
-                                       if datasets.nontwin_dataset() is not None else [])
+    sets = ["the paper's actuator", "the non-twin actuator"]
     for label in sets:
         row = next(c for c in claims if c["quantity"] ==
                    f"model error (eq. 87), PI vs ASPI fit on the same data ({label})")

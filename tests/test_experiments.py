@@ -10,7 +10,6 @@ from aspifmu.experiments import (
     closed_loop,
     comparison,
     compensation,
-    datasets,
     identification,
     loops,
     pi_versus_aspi,
@@ -152,9 +151,9 @@ def test_identification_fits_pi_and_aspi_to_the_same_data(ident):
     assert any("collinear" in n for n in ident.notes)
 
 
-def test_identification_covers_the_non_twin_data_set_when_shipped(ident):
-    if datasets.nontwin_dataset() is None:
-        pytest.skip("examples/data/nontwin.csv is not in this checkout")
+def test_identification_covers_the_non_twin_data_set(ident):
+    """The data set ships with the package (repo_file finds it in a checkout and in an
+    installed package alike): the fit is always there, never skipped."""
     f = ident.fits["nontwin"]
     assert f.dataset.r != tuple(paper_parameters().r)   # the structure follows the data
     assert 0 < f.error("aspi") < f.error("pi") < f.error("linear")

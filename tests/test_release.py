@@ -2,6 +2,7 @@
 and both FMUs; `aspifmu --version` equal to the package metadata and both FMUs' `version`;
 the FMUs' copyright/license attributes and the model sections of their documentation."""
 import importlib.metadata
+import os
 import importlib.util
 import re
 import shutil
@@ -14,6 +15,7 @@ from pathlib import Path
 import aspifmu
 import pytest
 from aspifmu.cli import main
+from aspifmu.experiments.datasets import NONTWIN_FILES
 from aspifmu.fmubuild import metadata
 from fmpy.validation import validate_fmu
 
@@ -123,4 +125,31 @@ def test_wheel_carries_license_version_and_what_the_fmu_build_needs(tmp_path):
         assert zf.read(f"{dist_info}/licenses/LICENSE") == license_text
         assert zf.read("aspifmu/_data/LICENSE") == license_text
         assert zf.read("aspifmu/_data/docs/model.md") == (ROOT / "docs" / "model.md").read_bytes()
+        for name in NONTWIN_FILES:  # the main job's data set (aspifmu reproduce fits it)
+            assert zf.read(f"aspifmu/_data/{name}") == (ROOT / name).read_bytes(), name
         assert "aspifmu/_fmu_src/AspiActuator/model.c" in names
+
+
+@pytest.mark.slow
+def test_reproduce_from_the_installed_wheel_covers_the_shipped_data_set(tmp_path):
+    """``pip install`` (not editable) then ``aspifmu reproduce``: the package runs from its
+    installed copy only and fits the non-twin data set its report names."""
+    wheel = _build_wheel(tmp_path)
+    site = tmp_path / "site"
+    proc = subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps",
+                           "--no-index", "--target", str(site), str(wheel)],
+                          capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "ASPIFMU_FMU_SRC")}
+    env.update(PYTHONPATH=str(site), MPLBACKEND="Agg")
+    where = subprocess.run([sys.executable, "-c", "import aspifmu; print(aspifmu.__file__)"],
+                           capture_output=True, text=True, env=env, cwd=tmp_path, timeout=120)
+    assert Path(where.stdout.strip()).is_relative_to(site), where.stdout + where.stderr
+    out = tmp_path / "results"
+    proc = subprocess.run([sys.executable, "-m", "aspifmu", "reproduce", "--out", str(out)],
+                          capture_output=True, text=True, env=env, cwd=tmp_path, timeout=1200)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    png = out / "identification_datasets.png"
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    report = (out / "report.md").read_text()
+    assert "(identification_datasets.png)" in report and "the non-twin actuator" in report

@@ -2,6 +2,8 @@
 FMI 3.0 binding) that touches fmpy or calls FMI functions.
 
 ``ExtractedFMU`` is one FMU file, read and extracted once (shared by all instances of it);
+``extracted(path)`` keeps one per file and process, with its binary loaded (a sweep's runs
+share them; every run still has instances of its own);
 ``Instance`` is one live FMU instance with the raw fmi2 functions of its binary; ``IOBatch``
 moves a batch of same-typed variables of one instance in one fmi2Set/Get call.
 """
@@ -20,7 +22,7 @@ import numpy as np
 
 from .fmu3 import FMI3_TYPES, binary_path, bind_fmi3, load_library
 
-__all__ = ["FMUError", "open_instances", "ExtractedFMU", "Instance", "IOBatch", "vtype",
+__all__ = ["FMUError", "open_instances", "ExtractedFMU", "extracted", "Instance", "IOBatch", "vtype",
            "address", "DoStepFunction", "STATUS", "OK", "WARNING", "DISCARD", "ERROR", "FATAL"]
 
 STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
@@ -142,6 +144,40 @@ class ExtractedFMU:
         return [v.name for v in self.md.modelVariables
                 if v.causality == "output" and vtype(v) in ("Real", "Integer", "Boolean")
                 and not getattr(v, "dimensions", None)]
+
+
+_CACHE: dict = {}      # (path, size, mtime) -> ExtractedFMU, see extracted()
+_CACHE_ROOT: list = []  # the process's unzip folder, made on first use
+
+
+def extracted(path):
+    """The FMU file at `path` read, extracted and its binary loaded once per process (again
+    when the file changes: the key is its path, size and modification time).
+
+    What is shared is what no run changes: the model description, the extracted files and
+    the loaded library (the project's FMUs keep no global state; every instance is
+    instantiated and freed by its own run). The folder is removed at exit.
+    """
+    key_path = os.path.abspath(os.fspath(path))
+    try:
+        st = os.stat(key_path)
+    except OSError:
+        raise ValueError(f"FMU file not found: {key_path}") from None
+    key = (key_path, st.st_size, st.st_mtime_ns)
+    model = _CACHE.get(key)
+    if model is None:
+        if not _CACHE_ROOT:
+            import atexit
+            import shutil
+
+            _CACHE_ROOT.append(tempfile.mkdtemp(prefix="aspifmu-fmus-"))
+            atexit.register(shutil.rmtree, _CACHE_ROOT[0], True)
+        for old in [k for k in _CACHE if k[0] == key_path]:  # the file changed
+            del _CACHE[old]
+        model = ExtractedFMU(key_path, _CACHE_ROOT[0])
+        model.resident = load_library(model.binary_path())  # loaded until the process ends
+        _CACHE[key] = model
+    return model
 
 
 # the fmi2 functions the master calls: name -> (restype, argtypes after the component)

@@ -5,13 +5,10 @@ from __future__ import annotations
 
 import numbers
 import os
-import shutil
-import tempfile
-import weakref
 
 import numpy as np
 
-from .fmu import ExtractedFMU
+from .fmu import extracted
 from .fmu import vtype as _vtype
 from .ordering import order_nodes
 
@@ -30,21 +27,20 @@ class System:
 
     ``add(name, fmu_path, start_values=None)``, ``connect("a.y", "b.u")``,
     ``set_input("b.w", values)``; then ``simulate(system, ...)`` (or ``system.simulate``).
-    The FMU files are extracted once when added; instances are created per simulation.
+    The FMU files are read and extracted once per process (``aspifmu.cosim.fmu.extracted``);
+    instances are created per simulation.
     """
 
     def __init__(self):
-        self._unzip_root = tempfile.mkdtemp(prefix="aspifmu-cosim-")
-        self._finalizer = weakref.finalize(self, shutil.rmtree, self._unzip_root, True)
         self._models = {}          # abs path -> ExtractedFMU
         self.instances = {}        # name -> dict(model, start, intercept)
         self.connections = []      # (src_inst, src_var, dst_inst, dst_var)
         self.inputs = {}           # (inst, var) -> external input spec
         self._fed = {}             # (inst, var) -> description of what feeds it
 
-    # -- context manager: remove the extracted files early
+    # -- context manager (the extracted files are the process's: nothing to release)
     def close(self):
-        self._finalizer()
+        pass
 
     def __enter__(self):
         return self
@@ -67,7 +63,7 @@ class System:
         key = os.path.abspath(os.fspath(fmu_path))
         model = self._models.get(key)
         if model is None:
-            model = self._models[key] = ExtractedFMU(key, self._unzip_root)
+            model = self._models[key] = extracted(key)
         if model.only_once:
             same = [n for n, cfg in self.instances.items() if cfg["model"] is model]
             if same:

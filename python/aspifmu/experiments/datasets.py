@@ -7,7 +7,8 @@ uses, and the signal ranges that suit it:
 * ``paper`` -- the paper's identified model as the true actuator, tau = 0.1 s, the
   experiment's sensor; measured by a co-simulation of the actuator FMU. The fit has the
   true structure (same r and c), so it can be exact up to the sensor.
-* ``nontwin`` -- the shipped data set ``examples/data/nontwin.csv`` of an actuator the
+* ``nontwin`` -- the shipped data set ``examples/data/nontwin.csv`` (package data of an
+  installed aspifmu, see NONTWIN_FILES) of an actuator the
   fitted structure cannot reproduce (other plays, thresholds and slopes, tau = 5 ms, its
   own sensor and current range; see ``examples/make_nontwin_data.py``). The fit uses the
   structure chosen from the data's current range (``aspifmu.structure``), so any
@@ -27,10 +28,12 @@ from .. import paper_parameters
 from ..params import AspiParameters
 from ..run import PAPER, SENSOR
 
-__all__ = ["DataSet", "Sensor", "paper_dataset", "nontwin_dataset", "NONTWIN_DIR"]
+__all__ = ["DataSet", "Sensor", "paper_dataset", "nontwin_dataset", "NONTWIN_FILES"]
 
 # the shipped non-twin data set, next to the script that makes it
-NONTWIN_DIR = Path(__file__).resolve().parents[3] / "examples" / "data"
+#: The repository files of the non-twin data set; an installed package carries them as
+#: aspifmu/_data/examples/data/ (setup.py), found by aspifmu.fmubuild.metadata.repo_file.
+NONTWIN_FILES = ("examples/data/nontwin.csv", "examples/data/nontwin_truth.json")
 
 
 @dataclass(frozen=True)
@@ -107,12 +110,20 @@ def paper_dataset(fmus, step=PAPER.step, stop_time=10.0, tau=PAPER.tau, sensor=N
 
 
 def nontwin_dataset(directory: Optional[Path] = None):
-    """The shipped non-twin data set, or None when it is not there (an installed package
-    without the repository's examples/)."""
-    directory = Path(directory or NONTWIN_DIR)
-    csv, truth_file = directory / "nontwin.csv", directory / "nontwin_truth.json"
-    if not (csv.exists() and truth_file.exists()):
-        return None
+    """The shipped non-twin data set (`NONTWIN_FILES`, or those names in `directory`).
+
+    Raises
+    ------
+    RuntimeError
+        When the files are missing (an incomplete installation): the main job never drops
+        the data set silently.
+    """
+    from ..fmubuild.metadata import repo_file
+
+    if directory is None:
+        csv, truth_file = (repo_file(name) for name in NONTWIN_FILES)
+    else:
+        csv, truth_file = (Path(directory) / Path(name).name for name in NONTWIN_FILES)
     from ..csvio import read_measurements, uniform_sample_time
     from ..structure import structure_for_range
 

@@ -123,7 +123,7 @@ def run(fmus, *, identification=None, stop_time=10.0, step=PAPER.step, tau=PAPER
     sensor = Sensor(resolution, noise, seed)
     paper = paper_dataset(fmus, step=step, stop_time=stop_time, tau=tau, sensor=sensor,
                           progress=progress)
-    datasets = [paper] + [d for d in (nontwin_dataset(),) if d is not None]
+    datasets = [paper, nontwin_dataset()]
     fits = {d.name: fit_all(d) for d in datasets}
     truth, t, v, x = paper.truth, paper.time, paper.v, paper.x
     params, rep = fits["paper"].models["aspi"], fits["paper"].reports["aspi"]

@@ -82,23 +82,25 @@ def start_values_of(config: Dict[str, Any]) -> Tuple[Dict[str, Any], Dict[str, A
 def _simulate(config, fmus):
     from ..cosim import System, simulate
 
+    from ..reference import Sine
+
     ctrl, plant = start_values_of(config)
     amp = float(config["reference"]["amplitude"])
     w = 2.0 * math.pi * float(config["reference"]["frequency"])
+    reference = Sine(amp, w)  # evaluated on the whole grid at once
     with System() as system:
         system.add("controller", fmus["AspiController"], start_values=ctrl)
         system.add("plant", fmus["AspiActuator"], start_values=plant)
         system.connect("plant.x", "controller.x")
         system.connect("controller.v", "plant.v")
-        system.set_input("controller.xd", lambda t: amp * math.sin(w * t))
-        system.set_input("controller.dxd", lambda t: amp * w * math.cos(w * t))
+        system.set_input("controller.xd", reference.xd)
+        system.set_input("controller.dxd", reference.dxd)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)  # the FMU's warnings: in the metrics
             res = simulate(system, float(config["stop_time"]), float(config["step"]),
                            algorithm=config.get("algorithm", "gauss-seidel"), progress=False)
     t = res["time"]
-    track = {"time": t[:-1], "x": res["plant.x"][:-1],
-             "xd": amp * np.sin(w * t[:-1])}
+    track = {"time": t[:-1], "x": res["plant.x"][:-1], "xd": reference.xd(t[:-1])}
     track["e"] = track["x"] - track["xd"]
     for name in ("funnelLow", "funnelUp", "v", "inFunnel", "funnelResets", "saturated", "chatter",
                  "dvRms"):
