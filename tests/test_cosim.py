@@ -2,6 +2,7 @@
 its determinism, rollback on fmi2Discard and its error paths, with the project's FMUs."""
 import math
 import os
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -120,6 +121,50 @@ def test_results_are_bit_identical_run_after_run(fmus):
     assert runs[0].dtype == runs[1].dtype
     assert runs[0].tobytes() == runs[1].tobytes()
     assert runs[0]["plant.x"].std() > 0.1  # it did something
+
+
+@pytest.mark.slow
+def test_runs_sharing_the_extracted_fmus_are_isolated(fmus, tmp_path):
+    """The process keeps each FMU extracted and its library loaded (cosim.fmu.extracted):
+    a run after others with other parameters, noise and a failure is bit-identical to the
+    same run in a fresh process, and a changed file is extracted anew."""
+    import shutil
+    import subprocess
+    import sys
+
+    from aspifmu.cosim.fmu import extracted
+
+    def run():
+        with closed_loop_system(fmus) as s:
+            return simulate(s, 1.0, 1e-3)
+
+    first = run()
+    with closed_loop_system(fmus) as s:  # another run in between, which fails at its end
+        s.set_start("plant.tau", 0.01)
+        s.set_start("plant.noiseStd", 0.3)
+        simulate(s, 0.5, 1e-3)
+        s.set_start("controller.tauModel", -1.0)
+        with pytest.raises(FMUError):
+            simulate(s, 0.5, 1e-3)
+    assert extracted(fmus["AspiActuator"]) is extracted(fmus["AspiActuator"])
+    again = run()
+    assert again.tobytes() == first.tobytes()
+    out = tmp_path / "fresh.npy"
+    code = ("import numpy as np, sys; sys.path[:0] = [sys.argv[1]]; import test_cosim as t; "
+            "from aspifmu.cosim import simulate; fmus = eval(sys.argv[2]); "
+            "s = t.closed_loop_system(fmus); np.save(sys.argv[3], simulate(s, 1.0, 1e-3))")
+    proc = subprocess.run([sys.executable, "-c", code, str(Path(__file__).parent),
+                           repr({k: str(v) for k, v in fmus.items()}), str(out)],
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert np.load(out).tobytes() == first.tobytes()
+    # a file replaced at the same path is read again
+    copy = tmp_path / "A.fmu"
+    shutil.copy(fmus["AspiActuator"], copy)
+    old = extracted(copy)
+    shutil.copy(fmus["AspiController"], copy)
+    os.utime(copy, ns=(1, 1))
+    assert extracted(copy) is not old and extracted(copy).identifier == "AspiController"
 
 
 def test_external_input_kinds(fmus):

@@ -11,18 +11,26 @@ __all__ = ["write_csv", "read_csv"]
 
 def write_csv(result, path):
     """Write a structured result array as CSV: a header row of quoted names, then one row
-    per sample; floats in their shortest round-trip form, booleans as 0/1."""
+    per sample; floats in a shortest form that reads back to the same double (Arrow's
+    formatting: ``1`` for 1.0, ``2.5e-9``), integers and booleans (0/1) as integers.
+
+    Written by Arrow's CSV writer (pyarrow), in C++: a reproduction writes about a
+    million rows, which took Python's per-value formatting tens of seconds."""
+    import pyarrow as pa
+    import pyarrow.csv as pacsv
+
     names = result.dtype.names
-    cols = []
+    cols = {}
     for nm in names:
         col = result[nm]
         if col.dtype == np.bool_ or np.issubdtype(col.dtype, np.integer):
-            cols.append(col.astype(np.int64).tolist())
+            cols[nm] = col.astype(np.int64)
         else:
-            cols.append(col.astype(np.float64).tolist())
-    with open(path, "w", newline="") as f:
-        f.write(",".join(f'"{nm}"' for nm in names) + "\n")
-        f.writelines(",".join(map(str, row)) + "\n" for row in zip(*cols, strict=False))
+            cols[nm] = np.ascontiguousarray(col, dtype=np.float64)
+    with open(path, "wb") as f:
+        f.write((",".join(f'"{nm}"' for nm in names) + "\n").encode("utf-8"))
+        pacsv.write_csv(pa.table(cols), f, pacsv.WriteOptions(include_header=False,
+                                                              quoting_style="none"))
     return path
 
 

@@ -6,7 +6,14 @@ times (with and without starting the cluster), the speed-up ratio and whether bo
 the same rows. With runs a multiple of 20 the sweep is the mismatch map of
 examples/mismatch_map.toml (weight_scale 5 x noise_std 4 x runs/20 noise seeds), otherwise
 runs noise seeds at noise_std = 0.01. Each run is ``--stop-time`` s of the paper's loop at
-step ``--step``. No figure here is asserted by the tests; run it on a quiet machine.
+step ``--step``.
+
+It also prints how close the sweep on the first cluster size comes to its stepping loops:
+the wall time of its runs (without starting the cluster) against runs x the stepping-loop
+time of one run (``stats["loop_time"]``, the median of a few runs of the sweep's first
+configuration, measured in this process before the sweep), and their ratio (target <= 3:
+what a run pays besides stepping -- FMUs, instances, set-up, metrics, the store -- is at
+most twice its loop). No figure here is asserted by the tests; run it on a quiet machine.
 """
 
 from __future__ import annotations
@@ -45,9 +52,24 @@ def _comparable(table):
                    for r in rows), key=lambda r: r["run_id"])
 
 
+def loop_time(config, fmus, repeat=5):
+    """The median stepping-loop time (s) of `repeat` runs of `config` (after one that
+    warms the process up: FMUs extracted, libraries loaded)."""
+    from .tasks import _simulate
+
+    times = []
+    for _ in range(repeat + 1):
+        stats = {}
+        _simulate(config, fmus, stats=stats)
+        times.append(stats["loop_time"])
+    return float(sorted(times[1:])[repeat // 2])
+
+
 def run(runs=200, stop_time=10.0, step=PAPER.step, workers=(1, 2), fmu_dir=None,
         batch_size=None, out=sys.stdout):
-    """Run the benchmark; returns {workers: (wall time, startup time)} and the ratio."""
+    """Run the benchmark; returns {"times": {workers: (wall time, startup time)}, "ratio",
+    "ratio_runs_only", "same_rows", "loop_time" (one run's), "loop_ratio" (first cluster
+    size's runs against runs x loop_time)}."""
     from ..fmubuild import build_fmus
     from . import read_rows, run_sweep
 
@@ -59,6 +81,7 @@ def run(runs=200, stop_time=10.0, step=PAPER.step, workers=(1, 2), fmu_dir=None,
         steps = round(stop_time / step)
         p(f"aspifmu sweep benchmark: {len(spec)} runs of {stop_time:g} s at h = {step:g} s "
           f"({steps} steps each), local cluster")
+        loop = loop_time(spec.runs()[0].config, fmus)
         times, tables = {}, {}
         for n in workers:
             t0 = time.perf_counter()
@@ -77,7 +100,13 @@ def run(runs=200, stop_time=10.0, step=PAPER.step, workers=(1, 2), fmu_dir=None,
           f"(runs alone, without starting the cluster: {runs_only:.2f}x; target >= 1.7x)")
         p(f"  same rows on every cluster size (except wall time, worker): "
           f"{'yes' if same else 'NO'}")
-    return {"times": times, "ratio": ratio, "ratio_runs_only": runs_only, "same_rows": same}
+        alone = times[first][0] - times[first][1]
+        loop_ratio = alone / (len(spec) * loop)
+        p(f"  {first} worker{'s' if first > 1 else ''}: runs {alone:.2f} s (without the "
+          f"cluster start) vs {len(spec)} x one run's stepping loop {loop * 1e3:.2f} ms = "
+          f"{len(spec) * loop:.2f} s: ratio {loop_ratio:.2f} (target <= 3)")
+    return {"times": times, "ratio": ratio, "ratio_runs_only": runs_only, "same_rows": same,
+            "loop_time": loop, "loop_ratio": loop_ratio}
 
 
 def main(argv=None) -> int:

@@ -79,7 +79,7 @@ def start_values_of(config: Dict[str, Any]) -> Tuple[Dict[str, Any], Dict[str, A
     return starts[0], starts[1]
 
 
-def _simulate(config, fmus):
+def _simulate(config, fmus, stats=None):
     from ..cosim import System, simulate
 
     from ..reference import Sine
@@ -98,7 +98,8 @@ def _simulate(config, fmus):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)  # the FMU's warnings: in the metrics
             res = simulate(system, float(config["stop_time"]), float(config["step"]),
-                           algorithm=config.get("algorithm", "gauss-seidel"), progress=False)
+                           algorithm=config.get("algorithm", "gauss-seidel"), progress=False,
+                           stats=stats)
     t = res["time"]
     track = {"time": t[:-1], "x": res["plant.x"][:-1], "xd": reference.xd(t[:-1])}
     track["e"] = track["x"] - track["xd"]
