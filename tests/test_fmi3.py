@@ -41,6 +41,18 @@ def test_fmi3_description_is_valid_and_committed(fmus3, model):
     assert {"sources/fmi3Functions.h", "sources/fmi2Functions.h", "sources/fmi3_glue.h"} <= set(names)
 
 
+def test_every_fmi2_glue_file_is_in_the_fmi3_binary():
+    """The FMI 3.0 build compiles the FMI 2.0 glue through one fmi3_glue_layer_<part>.c per
+    fmi2_glue_<part>.c; a glue file without its layer would leave the FMI 3.0 binary with
+    undefined symbols (a shared library links without them)."""
+    sources = REPO / "fmu_src" / "sources"
+    glue = {p.name[len("fmi2_glue_"):] for p in sources.glob("fmi2_glue_*.c")}
+    layers = {p.name[len("fmi3_glue_layer_"):]: p for p in sources.glob("fmi3_glue_layer_*.c")}
+    assert glue == set(layers), "add fmu_src/sources/fmi3_glue_layer_<part>.c for each fmi2_glue_<part>.c"
+    for part, layer in layers.items():
+        assert f'#include "fmi2_glue_{part}"' in layer.read_text(), layer
+
+
 def fmi3_functions():
     """Every FMI3_Export function of fmi3Functions.h (an FMI 3.0 binary exports all, and
     only these)."""
