@@ -16,6 +16,7 @@
       <File name="dynamics.c"/>
       <File name="fmi2_glue_cosim.c"/>
       <File name="fmi2_glue_instance.c"/>
+      <File name="fmi2_glue_log.c"/>
       <File name="fmi2_glue_state.c"/>
       <File name="fmi2_glue_variables.c"/>
       <File name="hysteresis.c"/>

@@ -1,15 +1,18 @@
-/* fmi2_glue.h: what the four files of the FMI 2.0 co-simulation glue share; no model
+/* fmi2_glue.h: what the five files of the FMI 2.0 co-simulation glue share; no model
  * includes it (a model sees model.h only).
  *
- *   fmi2_glue_instance.c   instance lifecycle, the call-sequence table, logging
+ *   fmi2_glue_log.c        logging, glue_fail/glue_discard, model_error, the call-sequence
+ *                          check (called by the others; calls none of them)
+ *   fmi2_glue_instance.c   instance lifecycle
  *   fmi2_glue_variables.c  the variable table: lookup, start values, fmi2Get / fmi2Set
  *   fmi2_glue_state.c      FMU-state store and the serialized blob (docs/fmu-state.md)
  *   fmi2_glue_cosim.c      fmi2DoStep and the co-simulation status functions
  *
  * Design (also in each FMU's documentation/index.html):
  * - State machine Instantiated -> InitializationMode -> StepComplete -> Terminated, plus
- *   Error. Every fmi2 function checks the row of CALL_RULES below for its name; a call
- *   in any other state logs "<function>: illegal call sequence ..." and returns fmi2Error.
+ *   Error. Every fmi2 function checks its row MASK_<function> of the call-sequence
+ *   table below (in this header); a call in any other state logs "<function>: illegal
+ *   call sequence ..." and returns fmi2Error.
  * - Every fmi2Error puts the instance into the Error state, as the standard prescribes
  *   ("the simulation cannot be continued with this instance"). The model data are never
  *   left half-changed: a failing set changes nothing, a failing step or initialization
@@ -137,7 +140,7 @@ typedef struct {
     Lookup *lookup;               /* own allocation: keeps the instance small */
 } Instance;
 
-/* ---- fmi2_glue_instance.c: logging and the call-sequence check */
+/* ---- fmi2_glue_log.c: logging and the call-sequence check */
 
 /* Logs under category cat (LOG_ERROR is always passed on). */
 void glue_log(const Instance *inst, fmi2Status status, unsigned int cat, const char *fmt, ...);

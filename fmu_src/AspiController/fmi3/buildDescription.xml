@@ -8,6 +8,7 @@
       <SourceFile name="fmi3_glue_instance.c"/>
       <SourceFile name="fmi3_glue_layer_cosim.c"/>
       <SourceFile name="fmi3_glue_layer_instance.c"/>
+      <SourceFile name="fmi3_glue_layer_log.c"/>
       <SourceFile name="fmi3_glue_layer_state.c"/>
       <SourceFile name="fmi3_glue_layer_variables.c"/>
       <SourceFile name="fmi3_glue_state.c"/>

@@ -20,12 +20,11 @@ from ctypes import CFUNCTYPE, POINTER, c_char_p, c_double, c_int, c_size_t, c_ui
 
 import numpy as np
 
-from .fmu3 import FMI3_TYPES, binary_path, bind_fmi3, load_library
+from .fmu3 import FMI3_TYPES, STATUS, binary_path, bind_fmi3, load_library
 
 __all__ = ["FMUError", "open_instances", "ExtractedFMU", "extracted", "Instance", "IOBatch", "vtype",
            "address", "DoStepFunction", "STATUS", "OK", "WARNING", "DISCARD", "ERROR", "FATAL"]
 
-STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
 OK, WARNING, DISCARD, ERROR, FATAL = 0, 1, 2, 3, 4
 _CO_SIMULATION = 1  # fmi2Type
 _POINTER_SIZE = ctypes.sizeof(c_void_p)

@@ -18,7 +18,10 @@ import os
 import sys
 from ctypes import CFUNCTYPE, POINTER, c_bool, c_char_p, c_double, c_int, c_size_t, c_uint, c_void_p
 
-__all__ = ["FMI3_TYPES", "bind_fmi3", "binary_path", "load_library"]
+__all__ = ["FMI3_TYPES", "STATUS", "bind_fmi3", "binary_path", "load_library"]
+
+#: status names by value, the same in FMI 2.0 (fmi2Status) and 3.0 (fmi3Status)
+STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
 
 #: FMI 3.0 variable types -> the fmi2 type the master moves them as
 FMI3_TYPES = {"Float64": "Real", "Int32": "Integer", "Boolean": "Boolean", "Enumeration": "Integer"}
@@ -120,7 +123,6 @@ def bind_fmi3(name, model, log, logging_on):
         setattr(shim, field, ctypes.cast(f3[field], c_void_p).value if field in f3 else None)
 
     def log_message(env, status, category, message):
-        from .fmu import STATUS
         label = STATUS[status] if 0 <= status < len(STATUS) else str(status)
         cat = category.decode("utf-8", "replace") if category else ""
         msg = message.decode("utf-8", "replace") if message else ""

@@ -25,10 +25,13 @@ from typing import Mapping, Optional, Tuple
 import numpy as np
 
 from .. import paper_parameters
+from ..cosim import simulate
 from ..params import AspiParameters
 from ..run import PAPER, SENSOR
+from ._common import ACTUATOR, actuator_start, open_system
 
-__all__ = ["DataSet", "Sensor", "paper_dataset", "nontwin_dataset", "NONTWIN_FILES"]
+__all__ = ["DataSet", "Sensor", "excitation", "measure", "paper_dataset", "nontwin_dataset",
+           "NONTWIN_FILES"]
 
 # the shipped non-twin data set, next to the script that makes it
 #: The repository files of the non-twin data set; an installed package carries them as
@@ -78,25 +81,40 @@ class DataSet:
     def plant_start(self, x0=0.0, ideal=True):
         """Start values of AspiActuator simulating this actuator (ideal sensor unless
         ideal=False)."""
-        from ._common import actuator_start
-
         s = self.sensor
         return actuator_start(x0=x0, tau=self.tau, params=self.truth,
                               resolution=0.0 if ideal else s.resolution,
                               noise=0.0 if ideal else s.noise_std, seed=s.seed)
 
 
+def excitation(t, amplitude=6.0, decay=0.25, frequency=1.0):
+    """v(t) = A e^{-decay t} sin(2 pi f t), in A."""
+    t = np.asarray(t, dtype=float)
+    return amplitude * np.exp(-decay * t) * np.sin(2 * np.pi * frequency * t)
+
+
+def measure(fmus, v, step, tau=PAPER.tau, resolution=SENSOR.resolution, noise=SENSOR.noise_std, seed=1,
+            params=None, progress=None):
+    """Drive one AspiActuator with the sampled current v (v[k] held over [t_k, t_k+1));
+    returns the cosim result (time, plant.v, plant.u, plant.x)."""
+    start = actuator_start(x0=0.0, tau=tau, resolution=resolution, noise=noise, seed=seed,
+                           params=params)
+    with open_system(fmus, [("plant", ACTUATOR, start)]) as system:
+        system.set_input("plant.v", v)
+        stop = step * (len(v) - 1)
+        return simulate(system, stop, step, outputs=["plant.v", "plant.u", "plant.x"],
+                        progress=progress)
+
+
 def paper_dataset(fmus, step=PAPER.step, stop_time=10.0, tau=PAPER.tau, sensor=None,
                   progress=None):
     """The paper's actuator, excited with v = 6 e^{-0.25 t} sin 2 pi t and measured by the
     experiment's sensor in a co-simulation of the actuator FMU."""
-    from . import identification
-
     sensor = sensor or Sensor(SENSOR.resolution, SENSOR.noise_std, 1)
     truth = paper_parameters()
     t = step * np.arange(int(round(stop_time / step)) + 1)
-    v = identification.excitation(t)
-    meas = identification.measure(fmus, v, step, tau=tau, resolution=sensor.resolution,
+    v = excitation(t)
+    meas = measure(fmus, v, step, tau=tau, resolution=sensor.resolution,
                                   noise=sensor.noise_std, seed=sensor.seed, params=truth,
                                   progress=progress)
     return DataSet(

@@ -30,13 +30,11 @@ from typing import Dict, Mapping
 import numpy as np
 
 from .. import hysteresis, identify
-from ..cosim import simulate
 from ..fitting import IdentificationReport
 from ..params import AspiParameters
 from ..run import PAPER, SENSOR
-from ._common import ACTUATOR, actuator_start, open_system
 from ._plot import legend_outside, subplots
-from .datasets import DataSet, Sensor, nontwin_dataset, paper_dataset
+from .datasets import DataSet, Sensor, excitation, measure, nontwin_dataset, paper_dataset
 from .result import Claim, ExperimentResult, Figure, Kind, Run, Table, doc_body
 
 __all__ = ["run", "excitation", "measure", "fit_all", "IdentificationResult", "Fits",
@@ -82,25 +80,6 @@ class IdentificationResult(ExperimentResult):
     sensor: Sensor
     weight_errors: Dict[str, float]  # weight name -> relative error against the truth
     fits: Dict[str, Fits]
-
-
-def excitation(t, amplitude=6.0, decay=0.25, frequency=1.0):
-    """v(t) = A e^{-decay t} sin(2 pi f t), in A."""
-    t = np.asarray(t, dtype=float)
-    return amplitude * np.exp(-decay * t) * np.sin(2 * np.pi * frequency * t)
-
-
-def measure(fmus, v, step, tau=PAPER.tau, resolution=SENSOR_RESOLUTION, noise=NOISE_STD, seed=1,
-            params=None, progress=None):
-    """Drive one AspiActuator with the sampled current v (v[k] held over [t_k, t_k+1));
-    returns the cosim result (time, plant.v, plant.u, plant.x)."""
-    start = actuator_start(x0=0.0, tau=tau, resolution=resolution, noise=noise, seed=seed,
-                           params=params)
-    with open_system(fmus, [("plant", ACTUATOR, start)]) as system:
-        system.set_input("plant.v", v)
-        stop = step * (len(v) - 1)
-        return simulate(system, stop, step, outputs=["plant.v", "plant.u", "plant.x"],
-                        progress=progress)
 
 
 def fit_all(dataset):
