@@ -237,9 +237,9 @@ def test_the_benchmark_prints_a_ratio_and_finds_the_same_rows(fmus):
     text = out.getvalue()
     assert "4 runs of 0.2 s" in text and "speed-up 2 vs 1 worker(s):" in text
     assert fig["same_rows"] and fig["ratio"] > 0 and set(fig["times"]) == {1, 2}
-    # the sweep on 1 worker against 4 x one run's stepping loop, both figures and the ratio
+    # the sweep on 1 worker against its 4 runs' stepping loops, both figures and the ratio
     wall, startup = fig["times"][1]
     assert 0 < fig["loop_time"] < wall
-    assert math.isclose(fig["loop_ratio"], (wall - startup) / (4 * fig["loop_time"]))
-    assert (f"4 x one run's stepping loop {fig['loop_time'] * 1e3:.2f} ms" in text
+    assert math.isclose(fig["loop_ratio"], (wall - startup) / fig["loop_time"])
+    assert (f"their 4 stepping loops {fig['loop_time']:.2f} s" in text
             and f"ratio {fig['loop_ratio']:.2f} (target <= 3)" in text)

@@ -38,7 +38,7 @@ def add_parser(subparsers):
     s.add_argument("--keep-trajectories", action="store_true",
                    help="also store each run's result array in OUT/trajectories/")
     s.add_argument("--batch-size", type=int, default=None,
-                   help="runs per Dask task (default: about 50 000 steps per task)")
+                   help="runs per Dask task (default: about 200 000 steps per task)")
     s.add_argument("--fmu-dir", default="build/fmus",
                    help="where the FMUs are built (default build/fmus)")
     s.add_argument("--no-progress", action="store_true", help="no progress bar")

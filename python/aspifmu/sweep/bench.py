@@ -9,11 +9,12 @@ runs noise seeds at noise_std = 0.01. Each run is ``--stop-time`` s of the paper
 step ``--step``.
 
 It also prints how close the sweep on the first cluster size comes to its stepping loops:
-the wall time of its runs (without starting the cluster) against runs x the stepping-loop
-time of one run (``stats["loop_time"]``, the median of a few runs of the sweep's first
-configuration, measured in this process before the sweep), and their ratio (target <= 3:
-what a run pays besides stepping -- FMUs, instances, set-up, metrics, the store -- is at
-most twice its loop). No figure here is asserted by the tests; run it on a quiet machine.
+the wall time of its runs (without starting the cluster) against the sum of the runs'
+stepping-loop times (``stats["loop_time"]``: every configuration of the sweep run once in
+this process before the sweep, after one run that warms it up), and their ratio (target
+<= 3: what a run pays besides stepping -- FMUs, instances, set-up, metrics, the store --
+is at most twice its loop). No figure here is asserted by the tests; run it on a quiet
+machine.
 """
 
 from __future__ import annotations
@@ -52,24 +53,24 @@ def _comparable(table):
                    for r in rows), key=lambda r: r["run_id"])
 
 
-def loop_time(config, fmus, repeat=5):
-    """The median stepping-loop time (s) of `repeat` runs of `config` (after one that
-    warms the process up: FMUs extracted, libraries loaded)."""
+def loop_times(configs, fmus):
+    """The stepping-loop time (s) of one run of each configuration, after one run that
+    warms the process up (FMUs extracted, libraries loaded)."""
     from .tasks import _simulate
 
     times = []
-    for _ in range(repeat + 1):
+    for config in [configs[0]] + list(configs):
         stats = {}
         _simulate(config, fmus, stats=stats)
         times.append(stats["loop_time"])
-    return float(sorted(times[1:])[repeat // 2])
+    return times[1:]
 
 
 def run(runs=200, stop_time=10.0, step=PAPER.step, workers=(1, 2), fmu_dir=None,
         batch_size=None, out=sys.stdout):
     """Run the benchmark; returns {"times": {workers: (wall time, startup time)}, "ratio",
-    "ratio_runs_only", "same_rows", "loop_time" (one run's), "loop_ratio" (first cluster
-    size's runs against runs x loop_time)}."""
+    "ratio_runs_only", "same_rows", "loop_time" (the runs' stepping loops added up),
+    "loop_ratio" (the first cluster size's runs against loop_time)}."""
     from ..fmubuild import build_fmus
     from . import read_rows, run_sweep
 
@@ -81,7 +82,8 @@ def run(runs=200, stop_time=10.0, step=PAPER.step, workers=(1, 2), fmu_dir=None,
         steps = round(stop_time / step)
         p(f"aspifmu sweep benchmark: {len(spec)} runs of {stop_time:g} s at h = {step:g} s "
           f"({steps} steps each), local cluster")
-        loop = loop_time(spec.runs()[0].config, fmus)
+        loops = loop_times([r.config for r in spec.runs()], fmus)
+        loop = float(sum(loops))
         times, tables = {}, {}
         for n in workers:
             t0 = time.perf_counter()
@@ -101,10 +103,10 @@ def run(runs=200, stop_time=10.0, step=PAPER.step, workers=(1, 2), fmu_dir=None,
         p(f"  same rows on every cluster size (except wall time, worker): "
           f"{'yes' if same else 'NO'}")
         alone = times[first][0] - times[first][1]
-        loop_ratio = alone / (len(spec) * loop)
+        loop_ratio = alone / loop
         p(f"  {first} worker{'s' if first > 1 else ''}: runs {alone:.2f} s (without the "
-          f"cluster start) vs {len(spec)} x one run's stepping loop {loop * 1e3:.2f} ms = "
-          f"{len(spec) * loop:.2f} s: ratio {loop_ratio:.2f} (target <= 3)")
+          f"cluster start) vs their {len(spec)} stepping loops {loop:.2f} s (one run "
+          f"{loop / len(spec) * 1e3:.2f} ms on average): ratio {loop_ratio:.2f} (target <= 3)")
     return {"times": times, "ratio": ratio, "ratio_runs_only": runs_only, "same_rows": same,
             "loop_time": loop, "loop_ratio": loop_ratio}
 

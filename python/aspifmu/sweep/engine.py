@@ -7,7 +7,7 @@ folder (``aspifmu.sweep.store``), and sends the runs not stored yet to a Dask cl
   ``DASK_SCHEDULER_ADDRESS`` (an existing cluster, used unchanged); else a local cluster
   of ``workers`` worker processes (default: the number of cores), one thread each;
 * the FMUs travel once per worker (``aspifmu.sweep.fmus.FmuPlugin``);
-* runs are batched per task (``batch_size``; by default about 50 000 co-simulation steps
+* runs are batched per task (``batch_size``; by default about 200 000 co-simulation steps
   per task, and at least four tasks per worker); a task returns small rows (and the result
   arrays only with ``keep_trajectories``);
 * a worker that dies has its tasks rerun elsewhere by Dask. A task that killed workers
@@ -35,7 +35,9 @@ from .tasks import failed_row, run_batch
 
 __all__ = ["run_sweep", "SweepOutcome", "plan"]
 
-STEPS_PER_TASK = 50_000
+# co-simulation steps per task by default: with runs of a few ms, a task of 50 000 steps
+# spent a third of its time in Dask and the store (python -m aspifmu.sweep.bench)
+STEPS_PER_TASK = 200_000
 WORKERLESS_TIMEOUT = 300.0  # s without any worker before a sweep gives up
 _PREFIX = "aspifmu-sweep"
 
