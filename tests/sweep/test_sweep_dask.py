@@ -59,7 +59,7 @@ def _comparable(rows):
 
 
 def test_a_killed_worker_loses_no_run_and_duplicates_none(fmus, tmp_path):
-    spec = _spec(8)
+    spec = _spec(8, stop_time=45.0)  # runs long enough to find a worker busy with one
     _, ids, _ = plan(spec, _fmus(fmus))
     killed = []
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
