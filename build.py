@@ -6,8 +6,9 @@ The logic lives in aspifmu.fmubuild; this script only makes it runnable from a c
 without installing the package first (it needs markdown; the FMI headers are committed in
 fmu_src/include/, and CMakeLists.txt builds the same binaries without Python).
 --update-sources also rewrites the committed fmu_src/<Id>/modelDescription.xml and the FMI 3.0
-copies in fmu_src/<Id>/fmi3/ (both, whatever --fmi-version). --fmi-version 3 builds FMI 3.0 FMUs of the same sources into --out,
-both FMI 2.0 into --out/fmi2/ and FMI 3.0 into --out/fmi3/; the default is 2.
+copies in fmu_src/<Id>/fmi3/ (both, whatever --fmi-version). --fmi-version 3 builds FMI 3.0
+FMUs of the same sources into --out, both FMI 2.0 into --out/fmi2/ and FMI 3.0 into
+--out/fmi3/; the default is 2.
 Exit status: 0 built, 1 a compile error (the compiler's output follows), 2 a missing
 dependency or an output folder that cannot be written (one line)."""
 import argparse

@@ -2,8 +2,8 @@
 and both FMUs; `aspifmu --version` equal to the package metadata and both FMUs' `version`;
 the FMUs' copyright/license attributes and the model sections of their documentation."""
 import importlib.metadata
-import os
 import importlib.util
+import os
 import re
 import shutil
 import subprocess

@@ -81,7 +81,6 @@ def start_values_of(config: Dict[str, Any]) -> Tuple[Dict[str, Any], Dict[str, A
 
 def _simulate(config, fmus, stats=None):
     from ..cosim import System, simulate
-
     from ..reference import Sine
 
     ctrl, plant = start_values_of(config)
