@@ -19,17 +19,23 @@ sys.path[:0] = [str(HERE), str(HERE / "fmu")]
 
 from host import Host  # noqa: E402
 
+# Fixtures that build a further set of FMUs: each costs a build of every model (about 10 s;
+# the zig cross builds of all_fmus take minutes on a fresh machine), so their tests are in
+# the slow tier. The fast tier builds only `fmus`.
+SLOW_FMU_FIXTURES = {"all_fmus", "fmus3", "built_dir"}
+
 
 def pytest_collection_modifyitems(items):
-    """Markers that follow from the fixtures a test uses: ``fmu`` for every test of the
-    built FMUs; ``platforms`` and ``slow`` for those of every platform (the zig cross
-    builds take minutes on a fresh machine)."""
+    """Markers that follow from the fixtures a test uses: ``fmu`` for every test of built
+    FMUs; ``slow`` for those of a further FMU set, and ``platforms`` too for every
+    platform's."""
     for item in items:
         used = set(getattr(item, "fixturenames", ()))
         if "all_fmus" in used:
             item.add_marker(pytest.mark.platforms)
+        if used & SLOW_FMU_FIXTURES:
             item.add_marker(pytest.mark.slow)
-        if used & {"fmus", "all_fmus"}:
+        if used & ({"fmus"} | SLOW_FMU_FIXTURES):
             item.add_marker(pytest.mark.fmu)
 
 
