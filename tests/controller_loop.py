@@ -20,7 +20,7 @@ from host import Host, fmi2Warning
 
 CTRL, ACT = "AspiController", "AspiActuator"
 CTRL_OUTPUTS = ["v", "ud", "e", "rho", "funnelLow", "funnelUp", "z1", "zetaHat", "aHat", "DHat",
-                "inverseResidual", "chatter", "dvRms"]
+                "inverseResidual", "chatter", "dvRms", "xHat"]
 CTRL_FLAGS = ["inFunnel", "saturated"]
 V_LIMIT = 6.0  # A, the controller's default vMax = -vMin
 

@@ -45,10 +45,11 @@ def test_default_time_scale_is_the_papers(fmus):
             assert s.get(name + "Eff") == value, name
         G0 = 0.1 * loop_gain(DEFAULTS)
         assert G0 == pytest.approx(7.357142857, rel=1e-9)
+        # tauMin = tauModel: zetaHat's bound admits zeta0 up to this step, and the loop of
+        # either timing is stable up to it (tests/test_step_limits.py)
         assert s.get("stepLimit") == pytest.approx(0.1 * math.log1p(1 / G0), rel=1e-12)
-        phi = 2 * (math.sqrt(G0 * G0 + G0) - G0)
-        assert s.get("stepLimitDelayed") == pytest.approx(-0.1 * math.log(phi), rel=1e-12)
-        assert 0.0127 < s.get("stepLimit") < 0.0128 and 0.0032 < s.get("stepLimitDelayed") < 0.0033
+        assert s.get("stepLimitDelayed") == s.get("stepLimit")
+        assert 0.0127 < s.get("stepLimit") < 0.0128
     finally:
         s.free()
 
@@ -84,9 +85,10 @@ def test_the_law_runs_on_the_effective_values(fmus):
     inactive in both: the law uses the effective values, the user's gains are honoured."""
     xd, dxd = sine(5.0, 1.0)
     plant = {"tau": 0.01, "x0": 1.8}
-    a = run_loop(fmus, 1e-4, 0.3, xd, dxd, ctrl=dict(OVERRIDES, tauModel=0.01), act=plant)
+    # without the measurement filter, whose prediction uses tauModel itself
+    a = run_loop(fmus, 1e-4, 0.3, xd, dxd, ctrl=dict(OVERRIDES, tauModel=0.01, filterTau=0.0), act=plant)
     pre = effective(OVERRIDES, 0.01)
-    b = run_loop(fmus, 1e-4, 0.3, xd, dxd, ctrl=dict(pre, tauModel=0.1), act=plant)
+    b = run_loop(fmus, 1e-4, 0.3, xd, dxd, ctrl=dict(pre, tauModel=0.1, filterTau=0.0), act=plant)
     cap = 1 / (math.expm1(1e-4 / 0.01) * loop_gain(pre))  # the smaller bound, of run a
     assert np.max(a["zetaHat"]) < 0.9 * cap
     for name in ("v", "e", "ud", "zetaHat"):
@@ -100,11 +102,11 @@ def test_step_above_the_limit_is_warned_once_at_the_first_step(fmus):
     xd, dxd = sine(5.0, 1.0)
     r = run_loop(fmus, 1e-3, 0.05, xd, dxd, ctrl={"tauModel": 1e-3}, act={"tau": 1e-3, "x0": 1.8})
     assert r["statuses"] == []  # fmi2OK throughout
-    limit = [w for w in r["warnings"] if "exceeds" in w]
+    limit = [w for w in r["warnings"] if "step limit" in w]
     assert len(limit) == 1 and "tauModel = 0.001" in limit[0] and "h = 0.001" in limit[0]
     assert r["warning_categories"] == {"logStatusWarning"}
     ok = run_loop(fmus, 1e-4, 0.01, xd, dxd, ctrl={"tauModel": 1e-3}, act={"tau": 1e-3, "x0": 1.8})
-    assert not [w for w in ok["warnings"] if "exceeds" in w]
+    assert not [w for w in ok["warnings"] if "step limit" in w]
 
 
 @pytest.mark.parametrize("h_over_limit", [0.5, 0.99])
@@ -115,7 +117,7 @@ def test_no_period_two_cycle_inside_the_documented_step_range(fmus, h_over_limit
     h = h_over_limit * LIMIT_RATIO * tau
     T = round(6.0 / h) * h
     r = run_loop(fmus, h, T, *sine(5.0, 1.0), ctrl={"tauModel": tau}, act={"tau": tau, "x0": 1.8})
-    assert not [w for w in r["warnings"] if "exceeds" in w]
+    assert not [w for w in r["warnings"] if "step limit" in w]
     assert sign_change_fraction(r["v"], r["t"]) <= 0.05
     assert r["funnelResets"] == 0
 

@@ -273,8 +273,16 @@ def test_outputs_follow_the_law_of_model_md_section_8(fmus):
     h = 1e-3
     r = paper_closed_loop(fmus, h, scaled_weights(1.15), T=12.0)
     k1, eta_zeta, gamma_a, eta_d, zmin, zmax, dmax = 45.0, 1.0, 1.0, 40.0, 0.01, 0.3, 20.0
-    t, x, e, rho, z1 = r["t"], r["x"], r["e"], r["rho"], r["z1"]
+    t, x, e, rho, z1 = r["t"], r["xHat"], r["xHat"] - r["xd"], r["rho"], r["z1"]
     zeta, a, d = r["zetaHat"], r["aHat"], r["DHat"]
+    # the law works on the measurement filter's estimate (docs/timescale.md section 4): the
+    # actuator model's prediction from the last estimate and the command's hysteresis output,
+    # corrected by L = 1 - e^{-h/filterTauEff} of the innovation; e stays the raw error
+    np.testing.assert_array_equal(r["e"], r["x"] - r["xd"])
+    keep, gain = np.exp(-h / 0.1), -np.expm1(-h / 0.01)
+    pred = keep * x[:-1] + (1 - keep) * (r["ud"] + r["inverseResidual"])[:-1]
+    np.testing.assert_allclose(x[1:], pred + gain * (r["x"][1:] - pred), rtol=1e-12, atol=1e-12)
+    assert x[0] == r["x"][0]
     s = e / rho
     np.testing.assert_allclose(z1, 0.5 * np.log((s - MLOW) / (MUP - s)), rtol=1e-12, atol=1e-15)
     r1 = (1 / (2 * rho)) * (1 / (s - MLOW) + 1 / (MUP - s))

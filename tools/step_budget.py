@@ -25,7 +25,10 @@ from pathlib import Path
 from aspifmu.run import PAPER, SENSOR
 from chost import build_fmu_binary, build_host
 
-BUDGETS = {("AspiActuator", False): 450, ("AspiController", False): 2200,
+# AspiController without the sensor: 2200 until issue 18; its measurement filter (the
+# model's prediction and the correction, two exponentials per step) and the zetaHat loop's
+# sample-rate bound measured 2039 -> 2278 instructions per step on average.
+BUDGETS = {("AspiActuator", False): 450, ("AspiController", False): 2400,
            ("AspiActuator", True): 700, ("AspiController", True): 2600}
 STEPS = round(PAPER.stop_time / PAPER.step)
 

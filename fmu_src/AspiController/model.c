@@ -42,6 +42,7 @@ typedef struct {
     /* outputs */
     double v, ud, e, rho, funnelLow, funnelUp, z1, zetaHat, aHat, DHat, inverseResidual;
     double zetaCap;     /* upper bound of zetaHat at this step */
+    double xHat;        /* the x the law used (the filter's estimate) */
     double stepLimit, stepLimitDelayed;
     double chatter, dvRms; /* the chatter monitor's outputs (chatter.h) */
     int inFunnel;
@@ -71,7 +72,7 @@ static const ModelVariable variables[] = {
 
     REAL_OUTPUT("v", v, 10, "A", "current command to the actuator, held over the step"),
     REAL_OUTPUT("ud", ud, 11, "um", "desired hysteresis output u_d (= xd in mode 0)"),
-    REAL_OUTPUT("e", e, 12, "um", "tracking error x - xd"),
+    REAL_OUTPUT("e", e, 12, "um", "tracking error x - xd as measured (never filtered)"),
     REAL_OUTPUT("rho", rho, 13, "um", "performance function rho(t)"),
     REAL_OUTPUT("funnelLow", funnelLow, 14, "um", "lower funnel bound Mlow rho(t)"),
     REAL_OUTPUT("funnelUp", funnelUp, 15, "um", "upper funnel bound Mup rho(t)"),
@@ -108,6 +109,10 @@ static const ModelVariable variables[] = {
         "loop, not tracking or sensor noise (0..1; exponentially weighted over 512 steps; warning at 0.3)"),
     REAL_OUTPUT("dvRms", dvRms, 51, "A",
         "rms of the command's increment dv = v_k - v_k-1 per step, over the same 512 steps"),
+    REAL_OUTPUT("xHat", xHat, 52, "um",
+        "mode 1: the x the law used at this sample (the measurement filter's estimate; x without it)"),
+    EFFECTIVE("tauMinEff", eff.tauMin, 53, "s", "tauMin in effect: tauMin, or tauModel when tauMin = 0"),
+    EFFECTIVE("filterTauEff", eff.filterTau, 54, "s", "filterTau in effect: filterTau / S (0: no filter)"),
     BOOLEAN_OUTPUT("inFunnel", inFunnel, 0, 1.0,
                    "false at a sample at which the error had reached or left the funnel (modes 1 "
                    "and 2: the funnel was then re-initialised; in mode 2 it is only monitored)"),
@@ -134,6 +139,13 @@ static const ModelVariable variables[] = {
      * tauModel = 0.1 s and scaled to tauModel (docs/timescale.md; in effect: *Eff). */
     REAL_PARAMETER("tauModel", ppc.tauModel, 618, ASPI_DEFAULT_TAU, "s",
                    "time constant of the actuator the gains are scaled to (the paper's: 0.1)"),
+    REAL_PARAMETER("tauMin", ppc.tauMin, 619, 0.0, "s",
+                   "smallest time constant the actuator may have, <= tauModel; the step limits and "
+                   "zetaCap cover [tauMin, tauModel] (0: tauMin = tauModel)"),
+    REAL_PARAMETER("filterTau", ppc.filterTau, 620, 0.01, "s",
+                   "measurement filter at tauModel = 0.1 s: the law uses the actuator model's prediction "
+                   "of x corrected towards the measurement with this time constant (0: off; in effect: "
+                   "filterTauEff)"),
     REAL_PARAMETER("vMin", ppc.vMin, 600, ASPI_DEFAULT_V_MIN, "A", "lower current limit of the inverse"),
     REAL_PARAMETER("vMax", ppc.vMax, 601, ASPI_DEFAULT_V_MAX, "A", "upper current limit of the inverse"),
     REAL_PARAMETER("k1", ppc.k1, 602, 45.0, "1/s", "feedback gain k1 at tauModel = 0.1 s (in effect: k1Eff)"),
@@ -246,7 +258,8 @@ static void sample(ControllerData *d, double t, double h, int advance, char *msg
     d->v = inv.v;
     d->inverseResidual = inv.residual;
     d->inverseEvaluations = inv.iterations;
-    d->e = smp.e1;
+    d->e = smp.eRaw;
+    d->xHat = smp.x;
     d->rho = smp.rho;
     d->funnelLow = smp.funnelLow;
     d->funnelUp = smp.funnelUp;
@@ -271,9 +284,10 @@ static void sample(ControllerData *d, double t, double h, int advance, char *msg
         } else if (d->st.saturated && tl - d->st.lastCut >= d->eff.tauModel) {
             d->st.saturated = 0;
         }
-        if (d->mode == 1)
+        if (d->mode == 1) {
+            ppc_observe(&d->eff, &d->st, &smp, d->ud + inv.residual);
             ppc_adapt(&d->eff, &d->st, &smp, h, cut);
-        else if (d->mode == 2) {
+        } else if (d->mode == 2) {
             pi_integrate(&d->pi, smp.e1, h, inv.status == ASPI_INV_BELOW ? -1 : (cut ? 1 : 0));
             /* the next sample's gains are this step's (pi_baseline.h: the first doStep keeps
              * the outputs of initialisation) */
@@ -372,7 +386,7 @@ static int monitor_of_the_state(const ControllerData *d, char *msg, size_t msg_s
     return MODEL_OK;
 }
 
-/* The invariants C1-C9 of docs/fmu-state.md. */
+/* The invariants C1-C10 of docs/fmu-state.md. */
 static int validate_state(const void *data, double t0, double t, char *msg, size_t msg_size)
 {
     const ControllerData *d = (const ControllerData *)data;
@@ -393,6 +407,10 @@ static int validate_state(const void *data, double t0, double t, char *msg, size
                            "tauModel = %g", d->eff.k1, d->ppc.tauModel);
     if (ppc_state_check(p, &d->st, msg, msg_size) != 0)
         return MODEL_ERROR;
+    if (d->st.filtered && (d->mode != 1 || !(p->filterTau > 0.0)))
+        return model_error(msg, msg_size, "filterTau = %g, mode = %d: the measurement filter has a "
+                           "sample although only mode 1 with filterTau > 0 uses it", d->ppc.filterTau,
+                           d->mode);
     ppc_reset(p, &initial);
     if (d->mode != 1 && (d->st.zetaHat != initial.zetaHat || d->st.aHat != initial.aHat ||
                          d->st.DHat != initial.DHat || (d->mode == 0 && d->st.funnelResets != 0)))
@@ -438,11 +456,13 @@ static int do_step(void *data, double t, double h, char *msg, size_t msg_size)
      * t_k+1 - t_k does not count as a change) */
     if (!(fabs(h - d->st.hChecked) <= ASPI_STEP_SAME * h)) {
         d->st.hChecked = h;
-        if (d->mode == 1 && h > d->stepLimit)
-            note(msg, msg_size, "tauModel = %g s: at t = %g the step h = %g s exceeds the step limit "
-                 "%g s of the sampled loop (%g s with one sample of delay); reduce the step or set "
-                 "tauModel to the actuator's time constant (docs/timescale.md)",
-                 d->ppc.tauModel, t, h, d->stepLimit, d->stepLimitDelayed);
+        /* the FMU cannot see the master's order: either limit, both named */
+        if (d->mode == 1 && (h > d->stepLimit || h > d->stepLimitDelayed))
+            note(msg, msg_size, "tauModel = %g s, tauMin = %g s: at t = %g the step h = %g s "
+                 "exceeds the step limit %g s for a master without delay (Gauss-Seidel) or %g s "
+                 "with one sample of delay (Jacobi); reduce the step, or set tauMin and tauModel "
+                 "to the actuator's time constants (docs/timescale.md)", d->ppc.tauModel,
+                 d->eff.tauMin, t, h, d->stepLimit, d->stepLimitDelayed);
     }
     sample(d, t, h, 1, msg, msg_size);
     return msg[0] ? MODEL_WARNING : MODEL_OK;
@@ -455,7 +475,7 @@ static const ModelInterface model = {
                    "(ASPI) hysteresis model with a prescribed performance adaptive controller "
                    "(Li, Su, Chen 2014)",
     .data_size = sizeof(ControllerData),
-    .state_version = 4,
+    .state_version = 5,
     MODEL_TABLE(variables),
     .default_step = ASPI_DEFAULT_STEP,
     .default_stop = 45.0,

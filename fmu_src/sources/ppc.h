@@ -46,6 +46,11 @@
  * k1 (ppc_eta_zeta; damping >= 1 / (2 ASPI_PPC_ZETA_LOOP)). */
 #define ASPI_PPC_ZETA_LOOP 2.0
 
+/* ... and at or below ASPI_PPC_ZETA_SAMPLE / h for a step h: a sampled loop, the more so
+ * one with a sample of delay, needs its adaptation loop slow against the sample rate
+ * (docs/timescale.md §4). At the paper's h = 1 ms the bound 2 k1 is the smaller one. */
+#define ASPI_PPC_ZETA_SAMPLE 0.2
+
 /* The paper's time scale (s): the gain parameters are given for a model time constant
  * of this value (docs/timescale.md). */
 #define ASPI_PPC_TAU_REF 0.1
@@ -70,6 +75,9 @@ typedef struct {
     double satWidth;  /* boundary layer of sat(z1 / satWidth), > 0 (paper: 1) */
     double vMin;      /* current limits of the inverse, vMin < vMax (A) */
     double vMax;
+    double tauMin;    /* smallest time constant the true actuator may have (s); 0: = tauModel */
+    double filterTau; /* time constant of the measurement filter (s, normalised like zeta0:
+                       * in effect filterTau / S); 0: no filter */
 } PpcParams;
 
 typedef struct {
@@ -80,11 +88,17 @@ typedef struct {
     int saturated;               /* 1 while a saturation episode lasts */
     int saturations;             /* saturation episodes begun */
     double hChecked;             /* the step size last checked against the limits (0: none) */
+    double xFilt;                /* the measurement filter's estimate of x at tFilt */
+    double uFilt;                /* the hysteresis output commanded from tFilt on */
+    double tFilt;                /* time of the sample xFilt belongs to */
+    int filtered;                /* 0 until the filter has its first sample */
 } PpcState;
 
 /* The law evaluated at one sample; ppc_evaluate fills it, ppc_adapt consumes it. */
 typedef struct {
-    double e1;                   /* x - x_d */
+    double t;                    /* the sample's time (since the start of the run) */
+    double e1;                   /* the error the law uses: x - x_d, filtered (filterTau > 0) */
+    double eRaw;                 /* the measured error x - x_d, unfiltered */
     double rho, drho;            /* rho(t) and its time derivative */
     double funnelLow, funnelUp;  /* Mlow rho, Mup rho */
     double s;                    /* e1 / rho after clipping */
@@ -92,7 +106,7 @@ typedef struct {
     double ud1, ud;              /* u_d1 and u_d = zetaHat u_d1 */
     double aHat, zetaHat, DHat;  /* the estimates used */
     double zetaCap;              /* upper bound of zetaHat at this step's h */
-    double x;                    /* the measured x used */
+    double x;                    /* the x the law uses: x_d + e1 (the measured x unfiltered) */
     int clipped;                 /* 1: s was at or beyond the funnel edge and was clipped */
 } PpcSample;
 
@@ -107,8 +121,8 @@ int ppc_state_check(const PpcParams *prm, const PpcState *st, char *msg, size_t 
 
 /* The effective parameters for prm->tauModel (docs/timescale.md): with
  * S = ASPI_PPC_TAU_REF / tauModel, k1 S, GammaA S^2, etaD S^2, etaZeta / S^2, DMax S,
- * D0 S, a0 S, zeta0 / S, zetaMin / S, zetaMax / S; the funnel and the limits unchanged.
- * A valid prm gives a valid result. */
+ * D0 S, a0 S, zeta0 / S, zetaMin / S, zetaMax / S, filterTau / S; tauMin = tauModel
+ * when it is 0; the funnel and the limits unchanged. A valid prm gives a valid result. */
 void ppc_scale(const PpcParams *prm, PpcParams *eff);
 
 /* Largest loop gain per unit zetaHat of the linearised law (1/s^2... see
@@ -117,14 +131,27 @@ void ppc_scale(const PpcParams *prm, PpcParams *eff);
 double ppc_loop_gain(const PpcParams *eff);
 
 /* Upper bound of zetaHat for a step h: the loop gain zetaHat K stays at or below
- * 1 / (e^{h/tauModel} - 1), where the delay-free sampled loop's pole reaches 0; +inf
+ * 1 / (e^{h/tauMin} - 1), where the delay-free sampled loop's pole reaches 0 for the
+ * fastest actuator allowed (tauMin; any slower one has a larger margin); ASPI_PPC_LIMIT
  * for h = 0. */
 double ppc_zeta_cap(const PpcParams *eff, double h);
 
-/* The largest step of the documented range (s): with zetaHat = zeta0 the delay-free loop
- * has no oscillating pole (delayed = 0), or the loop with one sample of delay is stable
- * with a damping margin (delayed = 1); see docs/timescale.md. */
+/* 1 when the linearised sampled loop of docs/timescale.md §4 (the actuator's exact
+ * zero-order hold, `delayed` samples of delay (0 or 1), the measurement filter, the
+ * feedback gain zetaHat K and the zetaHat loop at its bandwidth bound) has every pole
+ * strictly inside the unit circle for every actuator time constant tau in [tauMin,
+ * tauModel] and every zetaHat in [zetaMin, zetaHat's upper bound at h] (a grid of
+ * ASPI_PPC_GRID_TAU x ASPI_PPC_GRID_ZETA points, both ends included); 0 otherwise. */
+int ppc_loop_stable(const PpcParams *eff, double h, int delayed);
+#define ASPI_PPC_GRID_TAU 3
+#define ASPI_PPC_GRID_ZETA 9
+
+/* The step limit (s) without (delayed = 0) or with one sample of delay (delayed = 1):
+ * the largest h such that zetaHat's upper bound at h still admits zeta0 (the true 1/b_p of
+ * an actuator with tau = tauModel) and ppc_loop_stable holds at every step up to h (scanned
+ * from h/1024 in factors of ASPI_PPC_SCAN, then bisected); see docs/timescale.md §5. */
 double ppc_step_limit(const PpcParams *eff, int delayed);
+#define ASPI_PPC_SCAN 1.05
 
 /* Estimates to (a0, zeta0, D0), the performance function to (rho0, t = 0), counters 0. */
 void ppc_reset(const PpcParams *prm, PpcState *st);
@@ -134,7 +161,11 @@ void ppc_reset(const PpcParams *prm, PpcState *st);
 double ppc_rho(const PpcParams *prm, const PpcState *st, double t, double *drho);
 
 /* Evaluates the law at time t (since the start of the run) with the measured x and the
- * reference x_d, dx_d, for a step h (h = 0: no step bound). Does not change the state. */
+ * reference x_d, dx_d, for a step h (h = 0: no step bound). With filterTau > 0 the law
+ * uses the filter's estimate of x instead of x: the model's prediction
+ * p = phi xFilt + (1 - phi) uFilt, phi = e^{-(t - tFilt)/tauModel}, corrected by the fraction
+ * L = 1 - e^{-(t - tFilt)/filterTau} of the measurement's innovation, p + L (x - p) (the
+ * first sample: x); e1 = that estimate - x_d. Does not change the state. */
 void ppc_evaluate(const PpcParams *prm, const PpcState *st, double t, double h, double x,
                   double xd, double dxd, PpcSample *out);
 
@@ -145,9 +176,15 @@ void ppc_evaluate(const PpcParams *prm, const PpcState *st, double t, double h, 
  * (each only when its adaptation gain is > 0); counts the reset. */
 void ppc_reinit(const PpcParams *prm, PpcState *st, double t, double e1, double zetaCap);
 
-/* The adaptation gain of zetaHat used at this sample: etaZeta, or less where the loop of
- * e1 and zetaHat would ring (its natural frequency above ASPI_PPC_ZETA_LOOP k1; docs/timescale.md). */
-double ppc_eta_zeta(const PpcParams *prm, const PpcSample *smp);
+/* The adaptation gain of zetaHat used at this sample for a step h: etaZeta, or less where
+ * the loop of e1 and zetaHat would ring or be too fast for the sample rate (its natural
+ * frequency above min(ASPI_PPC_ZETA_LOOP k1, ASPI_PPC_ZETA_SAMPLE / h); docs/timescale.md). */
+double ppc_eta_zeta(const PpcParams *prm, const PpcSample *smp, double h);
+
+/* The filter (filterTau > 0) to the sample: its estimate of x at the sample's time and the
+ * hysteresis output u that the command of this sample makes (the estimated model's, at the
+ * committed v). Called after the inverse, also for a clipped sample. */
+void ppc_observe(const PpcParams *prm, PpcState *st, const PpcSample *smp, double u);
 
 /* Advances the estimates over a step of length h >= 0 from the sample: the right-hand
  * sides are held over the step (sampled data, zero-order hold), so the update is their

@@ -37,7 +37,7 @@ class ActuatorData(ctypes.Structure):
 
 PPC_FIELDS = ["tauModel", "k1", "etaZeta", "GammaA", "etaD", "rho0", "rhoInf", "lambda", "Mlow", "Mup",
               "zeta0", "a0", "D0",
-              "zetaMin", "zetaMax", "DMax", "satWidth", "vMin", "vMax"]
+              "zetaMin", "zetaMax", "DMax", "satWidth", "vMin", "vMax", "tauMin", "filterTau"]
 
 
 class PpcParams(ctypes.Structure):
@@ -47,7 +47,8 @@ class PpcParams(ctypes.Structure):
 class PpcState(ctypes.Structure):
     _fields_ = [("aHat", c_double), ("zetaHat", c_double), ("DHat", c_double), ("rho0", c_double),
                 ("tReset", c_double), ("funnelResets", c_int), ("lastCut", c_double), ("saturated", c_int),
-                ("saturations", c_int), ("hChecked", c_double)]
+                ("saturations", c_int), ("hChecked", c_double), ("xFilt", c_double),
+                ("uFilt", c_double), ("tFilt", c_double), ("filtered", c_int)]
 
 
 class ChatterMonitor(ctypes.Structure):
@@ -66,7 +67,7 @@ class PiState(ctypes.Structure):
 class ControllerData(ctypes.Structure):
     _fields_ = [("est", AspiParams), ("ppc", PpcParams), ("mode", c_int), ("piSpeed", c_double)] + \
         [(n, c_double) for n in ("x", "xd", "dxd", "v", "ud", "e", "rho", "funnelLow", "funnelUp", "z1",
-                                 "zetaHat", "aHat", "DHat", "inverseResidual", "zetaCap", "stepLimit",
+                                 "zetaHat", "aHat", "DHat", "inverseResidual", "zetaCap", "xHat", "stepLimit",
                                  "stepLimitDelayed", "chatter", "dvRms")] + \
         [("inFunnel", c_int), ("saturated", c_int), ("funnelResets", c_int), ("inverseEvaluations", c_int),
          ("eff", PpcParams), ("mem", AspiMemory), ("st", PpcState), ("pi", PiState), ("mon", ChatterMonitor),

@@ -58,6 +58,7 @@ VALID_CTRL = {
     ("vMin", "zero"): "0 < vMax", ("vMin", "negative"): "-1 < vMax",
     ("vMax", "zero"): "vMin < 0", ("vMax", "negative"): "vMin = -6 < -1",
     ("Mlow", "negative"): "Mlow < 0 is the domain",
+    ("tauMin", "zero"): "tauMin = 0 means tauMin = tauModel", ("filterTau", "zero"): "0 = no filter",
     # the law bounds every intermediate value (ppc.h, ASPI_PPC_LIMIT): any finite measurement
     # or reference gives finite outputs, so the inputs have no magnitude limit
     **{(i, k): "any finite input" for i in ("x", "xd", "dxd") for k in ("zero", "negative", "+1e308", "-1e308")},

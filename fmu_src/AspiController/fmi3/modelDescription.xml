@@ -37,7 +37,7 @@
     <Float64 name="dxd" valueReference="2" description="time derivative of the reference" causality="input" variability="continuous" unit="um/s" start="0.0"/>
     <Float64 name="v" valueReference="10" description="current command to the actuator, held over the step" causality="output" variability="continuous" initial="calculated" unit="A"/>
     <Float64 name="ud" valueReference="11" description="desired hysteresis output u_d (= xd in mode 0)" causality="output" variability="continuous" initial="calculated" unit="um"/>
-    <Float64 name="e" valueReference="12" description="tracking error x - xd" causality="output" variability="continuous" initial="calculated" unit="um"/>
+    <Float64 name="e" valueReference="12" description="tracking error x - xd as measured (never filtered)" causality="output" variability="continuous" initial="calculated" unit="um"/>
     <Float64 name="rho" valueReference="13" description="performance function rho(t)" causality="output" variability="continuous" initial="calculated" unit="um"/>
     <Float64 name="funnelLow" valueReference="14" description="lower funnel bound Mlow rho(t)" causality="output" variability="continuous" initial="calculated" unit="um"/>
     <Float64 name="funnelUp" valueReference="15" description="upper funnel bound Mup rho(t)" causality="output" variability="continuous" initial="calculated" unit="um"/>
@@ -64,6 +64,9 @@
     <Float64 name="piKi" valueReference="42" description="mode 2: integral gain of the next sample (0 otherwise)" causality="output" variability="continuous" initial="calculated" unit="1/s"/>
     <Float64 name="chatter" valueReference="50" description="share of the command's step-to-step motion dv that is a period-2 oscillation of the sampled loop, not tracking or sensor noise (0..1; exponentially weighted over 512 steps; warning at 0.3)" causality="output" variability="continuous" initial="calculated"/>
     <Float64 name="dvRms" valueReference="51" description="rms of the command's increment dv = v_k - v_k-1 per step, over the same 512 steps" causality="output" variability="continuous" initial="calculated" unit="A"/>
+    <Float64 name="xHat" valueReference="52" description="mode 1: the x the law used at this sample (the measurement filter's estimate; x without it)" causality="output" variability="continuous" initial="calculated" unit="um"/>
+    <Float64 name="tauMinEff" valueReference="53" description="tauMin in effect: tauMin, or tauModel when tauMin = 0" causality="output" variability="discrete" initial="calculated" unit="s"/>
+    <Float64 name="filterTauEff" valueReference="54" description="filterTau in effect: filterTau / S (0: no filter)" causality="output" variability="discrete" initial="calculated" unit="s"/>
     <Boolean name="inFunnel" valueReference="20000" description="false at a sample at which the error had reached or left the funnel (modes 1 and 2: the funnel was then re-initialised; in mode 2 it is only monitored)" causality="output" variability="discrete" initial="calculated"/>
     <Boolean name="saturated" valueReference="20001" description="true in a saturation episode: from a sample cut at vMin or vMax until the command has stayed inside for tauModel" causality="output" variability="discrete" initial="calculated"/>
     <Int32 name="funnelResets" valueReference="10011" description="re-initialisations of the performance function after a funnel exit" causality="output" variability="discrete" initial="calculated"/>
@@ -81,6 +84,8 @@
     <Float64 name="g2" valueReference="501" description="estimated model: g(v) = -g1 v^2 + g2, g2 &gt;= 0" causality="parameter" variability="fixed" initial="exact" unit="um" start="0.6205"/>
     <Float64 name="R1" valueReference="502" description="estimated model: saturation bound of the shift part H, &gt; 0" causality="parameter" variability="fixed" initial="exact" unit="um" start="100.0"/>
     <Float64 name="tauModel" valueReference="618" description="time constant of the actuator the gains are scaled to (the paper's: 0.1)" causality="parameter" variability="fixed" initial="exact" unit="s" start="0.1"/>
+    <Float64 name="tauMin" valueReference="619" description="smallest time constant the actuator may have, &lt;= tauModel; the step limits and zetaCap cover [tauMin, tauModel] (0: tauMin = tauModel)" causality="parameter" variability="fixed" initial="exact" unit="s" start="0.0"/>
+    <Float64 name="filterTau" valueReference="620" description="measurement filter at tauModel = 0.1 s: the law uses the actuator model's prediction of x corrected towards the measurement with this time constant (0: off; in effect: filterTauEff)" causality="parameter" variability="fixed" initial="exact" unit="s" start="0.01"/>
     <Float64 name="vMin" valueReference="600" description="lower current limit of the inverse" causality="parameter" variability="fixed" initial="exact" unit="A" start="-6.0"/>
     <Float64 name="vMax" valueReference="601" description="upper current limit of the inverse" causality="parameter" variability="fixed" initial="exact" unit="A" start="6.0"/>
     <Float64 name="k1" valueReference="602" description="feedback gain k1 at tauModel = 0.1 s (in effect: k1Eff)" causality="parameter" variability="fixed" initial="exact" unit="1/s" start="45.0"/>
@@ -130,42 +135,48 @@
     <Output valueReference="42" dependencies=""/>
     <Output valueReference="50" dependencies=""/>
     <Output valueReference="51" dependencies=""/>
+    <Output valueReference="52" dependencies=""/>
+    <Output valueReference="53" dependencies=""/>
+    <Output valueReference="54" dependencies=""/>
     <Output valueReference="20000" dependencies=""/>
     <Output valueReference="20001" dependencies=""/>
     <Output valueReference="10011" dependencies=""/>
     <Output valueReference="10010" dependencies=""/>
-    <InitialUnknown valueReference="10" dependencies="0 1 2 10000 640 100 101 201 10001 301 401 10002 500 501 502 618 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
-    <InitialUnknown valueReference="11" dependencies="0 1 2 10000 640 100 101 201 10001 301 401 10002 500 501 502 618 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
-    <InitialUnknown valueReference="12" dependencies="0 1 10000 640 100 101 201 10001 301 401 10002 500 501 502 618 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
-    <InitialUnknown valueReference="13" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
-    <InitialUnknown valueReference="14" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
-    <InitialUnknown valueReference="15" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
-    <InitialUnknown valueReference="16" dependencies="0 1 10000 640 100 101 201 10001 301 401 10002 500 501 502 618 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
-    <InitialUnknown valueReference="17" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
-    <InitialUnknown valueReference="18" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
-    <InitialUnknown valueReference="19" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
-    <InitialUnknown valueReference="20" dependencies="0 1 2 10000 640 100 101 201 10001 301 401 10002 500 501 502 618 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
-    <InitialUnknown valueReference="21" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
-    <InitialUnknown valueReference="22" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
-    <InitialUnknown valueReference="23" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
-    <InitialUnknown valueReference="24" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
-    <InitialUnknown valueReference="25" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
-    <InitialUnknown valueReference="26" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
-    <InitialUnknown valueReference="27" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
-    <InitialUnknown valueReference="28" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
-    <InitialUnknown valueReference="29" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
-    <InitialUnknown valueReference="30" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
-    <InitialUnknown valueReference="31" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
-    <InitialUnknown valueReference="32" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
-    <InitialUnknown valueReference="33" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
-    <InitialUnknown valueReference="40" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
-    <InitialUnknown valueReference="41" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
-    <InitialUnknown valueReference="42" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
-    <InitialUnknown valueReference="50" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
-    <InitialUnknown valueReference="51" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
-    <InitialUnknown valueReference="20000" dependencies="0 1 10000 640 100 101 201 10001 301 401 10002 500 501 502 618 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
-    <InitialUnknown valueReference="20001" dependencies="0 1 10000 640 100 101 201 10001 301 401 10002 500 501 502 618 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
-    <InitialUnknown valueReference="10011" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
-    <InitialUnknown valueReference="10010" dependencies="0 1 2 10000 640 100 101 201 10001 301 401 10002 500 501 502 618 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
+    <InitialUnknown valueReference="10" dependencies="0 1 2 10000 640 100 101 201 10001 301 401 10002 500 501 502 618 619 620 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
+    <InitialUnknown valueReference="11" dependencies="0 1 2 10000 640 100 101 201 10001 301 401 10002 500 501 502 618 619 620 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
+    <InitialUnknown valueReference="12" dependencies="0 1 10000 640 100 101 201 10001 301 401 10002 500 501 502 618 619 620 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
+    <InitialUnknown valueReference="13" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 619 620 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
+    <InitialUnknown valueReference="14" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 619 620 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
+    <InitialUnknown valueReference="15" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 619 620 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
+    <InitialUnknown valueReference="16" dependencies="0 1 10000 640 100 101 201 10001 301 401 10002 500 501 502 618 619 620 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
+    <InitialUnknown valueReference="17" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 619 620 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
+    <InitialUnknown valueReference="18" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 619 620 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
+    <InitialUnknown valueReference="19" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 619 620 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
+    <InitialUnknown valueReference="20" dependencies="0 1 2 10000 640 100 101 201 10001 301 401 10002 500 501 502 618 619 620 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
+    <InitialUnknown valueReference="21" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 619 620 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
+    <InitialUnknown valueReference="22" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 619 620 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
+    <InitialUnknown valueReference="23" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 619 620 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
+    <InitialUnknown valueReference="24" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 619 620 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
+    <InitialUnknown valueReference="25" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 619 620 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
+    <InitialUnknown valueReference="26" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 619 620 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
+    <InitialUnknown valueReference="27" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 619 620 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
+    <InitialUnknown valueReference="28" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 619 620 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
+    <InitialUnknown valueReference="29" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 619 620 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
+    <InitialUnknown valueReference="30" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 619 620 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
+    <InitialUnknown valueReference="31" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 619 620 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
+    <InitialUnknown valueReference="32" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 619 620 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
+    <InitialUnknown valueReference="33" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 619 620 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
+    <InitialUnknown valueReference="40" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 619 620 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
+    <InitialUnknown valueReference="41" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 619 620 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
+    <InitialUnknown valueReference="42" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 619 620 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
+    <InitialUnknown valueReference="50" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 619 620 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
+    <InitialUnknown valueReference="51" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 619 620 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
+    <InitialUnknown valueReference="52" dependencies="0 10000 640 100 101 201 10001 301 401 10002 500 501 502 618 619 620 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
+    <InitialUnknown valueReference="53" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 619 620 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
+    <InitialUnknown valueReference="54" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 619 620 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
+    <InitialUnknown valueReference="20000" dependencies="0 1 10000 640 100 101 201 10001 301 401 10002 500 501 502 618 619 620 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
+    <InitialUnknown valueReference="20001" dependencies="0 1 10000 640 100 101 201 10001 301 401 10002 500 501 502 618 619 620 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
+    <InitialUnknown valueReference="10011" dependencies="10000 640 100 101 201 10001 301 401 10002 500 501 502 618 619 620 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
+    <InitialUnknown valueReference="10010" dependencies="0 1 2 10000 640 100 101 201 10001 301 401 10002 500 501 502 618 619 620 600 601 602 603 604 605 606 607 608 609 610 611 612 613 614 615 616 617"/>
   </ModelStructure>
 </fmiModelDescription>

@@ -87,6 +87,13 @@ def add_parser(subparsers):
                    f"{PAPER.step:g} s for the project's FMUs; with --params that of FMUs built "
                    "from it)")
     s.add_argument("--algorithm", choices=("gauss-seidel", "jacobi"), default=None)
+    s.add_argument("--tau-min", type=float, default=None, metavar="S",
+                   help="controller tauMin: the smallest time constant the actuator may have, "
+                   "<= tauModel; the step limits and zetaHat's cap cover [tauMin, tauModel] "
+                   "(default: the controller's, 0 = tauModel; docs/timescale.md)")
+    s.add_argument("--filter-tau", type=float, default=None, metavar="S",
+                   help="controller filterTau: the measurement filter's time constant at "
+                   "tauModel = 0.1 s, 0 = off (default: the controller's; docs/timescale.md)")
     s.add_argument("--amplitude", type=float, default=None,
                    help=f"reference amplitude in um (default {PAPER.amplitude:g})")
     s.add_argument("--frequency", type=float, default=None,
@@ -205,7 +212,7 @@ def _setup(args):
         plant.update(start_values(truth.replace(p0=truth.p0 * s, p=truth.p * s, q=truth.q * s)))
     plant.update(_given(tau=args.tau, x0=args.x0, sensorResolution=args.resolution,
                         noiseStd=args.noise, seed=args.seed))
-    ctrl.update(_given(mode=args.mode, x=args.x0))
+    ctrl.update(_given(mode=args.mode, x=args.x0, tauMin=args.tau_min, filterTau=args.filter_tau))
     run.update(_given(stop_time=args.stop_time, step=args.step))
     algorithm = args.algorithm or algorithm
     mode = ctrl.get("mode", 1)
