@@ -77,16 +77,14 @@ def test_claims_hold_and_the_rows_are_complete(result):
 @pytest.mark.slow
 def test_readme_section_is_what_the_experiment_measures(result):
     """The README's table and verdicts are this run's, and the prose after them follows
-    from it: the baseline's late error is smaller or even in every case of the first-order
-    plant, the adaptive loop wins only on the Preisach actuator and chatters there, the
-    baseline moves the current less under noise and in saturation."""
+    from it: the baseline's late error is smaller or even in every case, the adaptive loop
+    (with its measurement filter, issue 18) moves the current less under noise, the baseline
+    in saturation."""
     text = README.read_text(encoding="utf-8")
     assert baseline.readme_table(result) in text
     for note in result.notes:
         assert note in text
     wins = result.wins("late_true", baseline.EVEN_BELOW)
-    assert wins[1] == ("preisach",)
-    assert result.values["preisach"][1]["chatter"] > 0.3
-    assert result.values["preisach"][1]["chatter_fmu"] > 0.3  # the FMU's own measure agrees
-    quiet = result.wins("dv_rms")[2]
-    assert {"noise0.01", "noise0.05", "saturation"} <= set(quiet)
+    assert wins[1] == ()
+    quiet = result.wins("dv_rms")
+    assert {"noise0.01", "noise0.05"} <= set(quiet[1]) and "saturation" in quiet[2]

@@ -53,11 +53,13 @@ def test_measured_blocks_are_the_scripts_rendering_of_their_figures():
 
 
 def test_the_simulink_table_is_the_issue_20_measurement(fmus):
-    """The numbers issue 20 measured where the hand-written table was wrong."""
+    """The numbers issue 20 measured where the hand-written table was wrong, as issue 18
+    moved them: the zetaHat loop kept slow against the sample rate holds the delayed loop at
+    h/tau = 0.1 (it left the funnel 16 times there before)."""
     text = (ROOT / "docs" / "guides" / "simulink.md").read_text(encoding="utf-8")
-    assert "| 5e-3 s | 0.05 | max \\|e\\| over 40–45 s = 0.04 µm, \\|v\\| ≤ 4.18 A" in text
-    assert "first at t = 16.5 s (16 re-initialisations)" in text
-    assert "| 0.012 µm, \\|v\\| ≤ 4.18 A, inside |" in text
+    assert "| 5e-3 s | 0.05 | max \\|e\\| over 40–45 s = 0.039 µm, \\|v\\| ≤ 4.18 A" in text
+    assert "| 1e-2 s | 0.1 | max \\|e\\| over 40–45 s = 0.0045 µm, \\|v\\| ≤ 4.18 A, inside the funnel" in text
+    assert "| 0.011 µm, \\|v\\| ≤ 4.18 A, inside |" in text
 
 
 def omsimulator_lines(text):

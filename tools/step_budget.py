@@ -27,8 +27,9 @@ from chost import build_fmu_binary, build_host
 
 # AspiController without the sensor: 2200 until issue 18; its measurement filter (the
 # model's prediction and the correction, two exponentials per step) and the zetaHat loop's
-# sample-rate bound measured 2039 -> 2278 instructions per step on average.
-BUDGETS = {("AspiActuator", False): 450, ("AspiController", False): 2400,
+# sample-rate bound measured 2165 -> 2425 instructions per step on average (with the chatter
+# monitor in both).
+BUDGETS = {("AspiActuator", False): 450, ("AspiController", False): 2600,
            ("AspiActuator", True): 700, ("AspiController", True): 2600}
 STEPS = round(PAPER.stop_time / PAPER.step)
 
