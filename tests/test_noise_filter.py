@@ -5,7 +5,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from controller_loop import run_loop, sine
 from host import Host, reseal
 

@@ -8,8 +8,8 @@ import math
 
 import numpy as np
 import pytest
-
 from controller_loop import run_loop, sign_change_fraction, sine
+from fmpy.fmi1 import FMICallException
 from host import Host
 
 CTRL = "AspiController"
@@ -140,7 +140,7 @@ def test_defaults_keep_the_bound_limit(fmus):
 @pytest.mark.parametrize("tau_min", [-1e-3, 0.2])
 def test_tau_min_outside_its_range_is_refused(fmus, tau_min):
     s = Host(fmus[CTRL])
-    with pytest.raises(Exception):
+    with pytest.raises(FMICallException):
         s.init(x=0.0, tauMin=tau_min)
     assert "Mode: tauMin = " in s.last_error()
     s.free()

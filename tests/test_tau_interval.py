@@ -123,3 +123,16 @@ def test_several_records_and_a_given_x0_get_an_interval_too(signal):
     _est, given = identify(signal.v, x, np.array(s.r), np.array(s.c), dt=DT, x0=0.0)
     lo, hi = given.tau_interval
     assert lo <= TAU <= hi and given.tau == pytest.approx(TAU, rel=0.05)
+
+
+def test_tau_interval_sets_the_controllers_tau_min():
+    """The controller's tauMin is the interval's lower end (docs/timescale.md section 4):
+    in the start values of a parameter file and in the defaults of the FMUs built from it."""
+    from aspifmu.fmubuild.actuator import fmu_defaults
+    from aspifmu.fmubuild.defaults import defaults_header
+    p = _params()
+    assert p.tau_min() == 4.9e-3 and p.controller_start_values()["tauMin"] == 4.9e-3
+    assert "#define ASPI_DEFAULT_TAU_MIN 0.0049" in defaults_header(fmu_defaults(p))
+    q = _params(tau_interval=None)
+    assert q.tau_min() is None and "tauMin" not in q.controller_start_values()
+    assert "#define ASPI_DEFAULT_TAU_MIN 0.0\n" in defaults_header(fmu_defaults(q))

@@ -139,7 +139,7 @@ static const ModelVariable variables[] = {
      * tauModel = 0.1 s and scaled to tauModel (docs/timescale.md; in effect: *Eff). */
     REAL_PARAMETER("tauModel", ppc.tauModel, 618, ASPI_DEFAULT_TAU, "s",
                    "time constant of the actuator the gains are scaled to (the paper's: 0.1)"),
-    REAL_PARAMETER("tauMin", ppc.tauMin, 619, 0.0, "s",
+    REAL_PARAMETER("tauMin", ppc.tauMin, 619, ASPI_DEFAULT_TAU_MIN, "s",
                    "smallest time constant the actuator may have, <= tauModel; the step limits and "
                    "zetaCap cover [tauMin, tauModel] (0: tauMin = tauModel)"),
     REAL_PARAMETER("filterTau", ppc.filterTau, 620, 0.01, "s",

@@ -62,6 +62,8 @@
 
 /* time constant (s): the actuator's tau and the controller's tauModel */
 #define ASPI_DEFAULT_TAU 0.1
+/* the controller's tauMin (s): the smallest tau the actuator may have (0: tauModel) */
+#define ASPI_DEFAULT_TAU_MIN 0.0
 /* the controller's current limits (A) */
 #define ASPI_DEFAULT_V_MIN -6.0
 #define ASPI_DEFAULT_V_MAX 6.0

@@ -210,11 +210,22 @@ class ActuatorParameters:
             out["tau"] = self.tau
         return out
 
+    def tau_min(self) -> Optional[float]:
+        """The smallest tau the identification allows (the lower end of tau_interval, for
+        the controller's tauMin; docs/timescale.md section 4), or None without a tau or an
+        interval."""
+        if self.tau is None or self.tau_interval is None:
+            return None
+        return min(self.tau_interval[0], self.tau)
+
     def controller_start_values(self) -> Dict[str, Any]:
-        """AspiController start values: this model, tauModel = tau and current_limits()."""
+        """AspiController start values: this model, tauModel = tau, tauMin = tau_min()
+        when there is one, and current_limits()."""
         out = start_values(self.aspi)
         if self.tau is not None:
             out["tauModel"] = self.tau
+        if self.tau_min() is not None:
+            out["tauMin"] = self.tau_min()
         out["vMin"], out["vMax"] = self.current_limits()
         return out
 

@@ -44,7 +44,8 @@ def fmu_defaults(params: ActuatorParameters) -> FmuDefaults:
     origin = (f"identified from {params.source}" if params.source else "an identified actuator")
     return FmuDefaults(aspi=params.aspi, tau=tau, v_min=v_min, v_max=v_max,
                        step=params.default_step(),
-                       guids={m: guid_for(m, content) for m in PAPER.guids}, origin=origin)
+                       guids={m: guid_for(m, content) for m in PAPER.guids}, origin=origin,
+                       tau_min=params.tau_min() or 0.0)
 
 
 def _parameter_section(params: ActuatorParameters, d: FmuDefaults) -> str:

@@ -27,7 +27,7 @@ _GUID_NAMESPACE = uuid.UUID("6f1e4c52-8a0b-4d7e-9b3a-2c5d7e9f1a36")
 class FmuDefaults:
     """What the header fixes: the hysteresis model, tau (the actuator's time constant and
     the controller's tauModel), the controller's current limits, the DefaultExperiment
-    step and the two GUIDs."""
+    step, the two GUIDs and the controller's tauMin."""
 
     aspi: AspiParameters
     tau: float
@@ -36,6 +36,7 @@ class FmuDefaults:
     step: float
     guids: Dict[str, str]
     origin: str = "the paper's identified actuator (docs/model.md section 2), tau = 0.1 s"
+    tau_min: float = 0.0  # the controller's tauMin (0: = tauModel)
 
 
 PAPER = FmuDefaults(aspi=paper_parameters(), tau=_RUN.tau, v_min=_RUN.v_min, v_max=_RUN.v_max,
@@ -85,6 +86,8 @@ def defaults_header(d: FmuDefaults) -> str:
         "",
         "/* time constant (s): the actuator's tau and the controller's tauModel */",
         f"#define ASPI_DEFAULT_TAU {_c(d.tau)}",
+        "/* the controller's tauMin (s): the smallest tau the actuator may have (0: tauModel) */",
+        f"#define ASPI_DEFAULT_TAU_MIN {_c(d.tau_min)}",
         "/* the controller's current limits (A) */",
         f"#define ASPI_DEFAULT_V_MIN {_c(d.v_min)}",
         f"#define ASPI_DEFAULT_V_MAX {_c(d.v_max)}",
