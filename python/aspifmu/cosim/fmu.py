@@ -175,6 +175,8 @@ def extracted(path):
             del _CACHE[old]
         model = ExtractedFMU(key_path, _CACHE_ROOT[0])
         model.resident = load_library(model.binary_path())  # loaded until the process ends
+        if model.fmi_version == 2:  # its functions with their prototypes, for every instance
+            model.binding = _load_binary(model)
         _CACHE[key] = model
     return model
 
@@ -260,11 +262,14 @@ class Instance:
             self._lib, f, component, self._callbacks = bind_fmi3(name, model, self.log, logging_on)
             instantiate = "fmi3InstantiateCoSimulation"
         else:
-            self._lib, f = _load_binary(model)
+            shared = getattr(model, "binding", None)  # extracted(): the library stays loaded
+            self._own_lib = shared is None
+            self._lib, f = _load_binary(model) if shared is None else (shared[0], dict(shared[1]))
             component = self._instantiate2(f, logging_on)
             instantiate = "fmi2Instantiate"
         if not component:
-            _unload(self._lib)
+            if getattr(self, "_own_lib", True):
+                _unload(self._lib)
             raise FMUError(name, instantiate, ERROR, log=self.log, hint="the FMU returned NULL")
         self.fns = f
         if intercept is None:
@@ -392,7 +397,8 @@ class Instance:
                 self.component = None
                 _OPEN.discard(id(self))
                 try:
-                    _unload(self._lib)
+                    if getattr(self, "_own_lib", True):
+                        _unload(self._lib)
                 except Exception:  # pragma: no cover
                     pass
 

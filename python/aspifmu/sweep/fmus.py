@@ -41,7 +41,8 @@ def identities(fmus: Dict[str, str]) -> Dict[str, Dict[str, str]]:
 
 
 class FmuPlugin(WorkerPlugin):
-    """Holds the FMUs' bytes; on each worker writes them once to its local directory."""
+    """Holds the FMUs' bytes; on each worker writes them once to its local directory and
+    extracts them there."""
 
     name = PLUGIN_NAME
 
@@ -60,6 +61,16 @@ class FmuPlugin(WorkerPlugin):
             with open(path, "wb") as fh:
                 fh.write(blob)
             self.paths[ident] = path
+        # prepare the worker once, not in its first run: the run code imported, each FMU
+        # read, extracted and loaded (aspifmu.cosim.fmu.extracted)
+        try:
+            from ..cosim.fmu import extracted
+            from . import tasks  # noqa: F401
+
+            for path in self.paths.values():
+                extracted(path)
+        except Exception:  # a bad FMU is reported by the runs, each in its row
+            pass
 
 
 def worker_fmus() -> Dict[str, str]:
