@@ -88,6 +88,8 @@ def test_built_fmus_default_to_the_parameter_file(built):
     _, ctrl = _starts(fmus["AspiController"])
     assert (float(ctrl["vMin"]), float(ctrl["vMax"])) == params.current_limits()
     assert float(ctrl["tauModel"]) == params.tau
+    # tau is identifiable in these data: tauMin is its interval's lower end
+    assert params.fit["tau_identifiable"] and float(ctrl["tauMin"]) == params.tau_min()
     lo, hi = params.current_limits()
     assert params.current_range[0] <= lo < hi <= params.current_range[1]
 

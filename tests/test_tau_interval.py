@@ -136,3 +136,7 @@ def test_tau_interval_sets_the_controllers_tau_min():
     q = _params(tau_interval=None)
     assert q.tau_min() is None and "tauMin" not in q.controller_start_values()
     assert "#define ASPI_DEFAULT_TAU_MIN 0.0\n" in defaults_header(fmu_defaults(q))
+    # a tau that is not identifiable sets no tauMin: its interval bounds nothing
+    unsure = _params(fit={"tau_identifiable": False})
+    assert unsure.tau_min() is None and "tauMin" not in unsure.controller_start_values()
+    assert "#define ASPI_DEFAULT_TAU_MIN 0.0\n" in defaults_header(fmu_defaults(unsure))

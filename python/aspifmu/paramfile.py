@@ -213,8 +213,9 @@ class ActuatorParameters:
     def tau_min(self) -> Optional[float]:
         """The smallest tau the identification allows (the lower end of tau_interval, for
         the controller's tauMin; docs/timescale.md section 4), or None without a tau or an
-        interval."""
-        if self.tau is None or self.tau_interval is None:
+        interval, and when tau is not identifiable (fit.tau_identifiable false: an interval
+        that wide, or at a bound of the search, is no bound on the actuator's tau)."""
+        if self.tau is None or self.tau_interval is None or not self.tau_identifiable:
             return None
         return min(self.tau_interval[0], self.tau)
 

@@ -65,8 +65,8 @@ def run(args):
     for path in built:
         md = read_model_description(str(path))
         starts = {v.name: v.start for v in md.modelVariables}
-        shown = ", ".join(f"{k} = {float(starts[k]):.6g}" for k in ("tau", "tauModel", "vMin", "vMax")
-                          if k in starts)
+        shown = ", ".join(f"{k} = {float(starts[k]):.6g}"
+                          for k in ("tau", "tauModel", "tauMin", "vMin", "vMax") if k in starts)
         print(f"{path}: GUID {md.guid}, default step {float(md.defaultExperiment.stepSize):g} s"
               + (f", {shown}" if shown else ""))
     return 0
