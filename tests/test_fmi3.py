@@ -175,6 +175,25 @@ def test_fmi3_state_blob_round_trips_and_refuses_an_fmi2_blob(fmus3, fmus, tmp_p
     s3.freeInstance()
 
 
+def test_fmi3_log_categories_name_fmi3_functions_and_errors_come_without_logging(fmus3, tmp_path):
+    # A check of the description against fmusim's reading found logStatusError promising
+    # "whatever fmi2SetDebugLogging says" in the FMI 3.0 FMUs, whose users call fmi3 functions.
+    for model, path in fmus3.items():
+        with zipfile.ZipFile(path) as zf:
+            xml = zf.read("modelDescription.xml").decode("utf-8")
+        assert "fmi2" not in xml, model
+        assert "whatever fmi3SetDebugLogging says" in xml, model
+    log = []
+    s3 = _slave(FMU3Slave, fmus3["AspiActuator"], tmp_path, log)
+    s3.instantiate(loggingOn=False, logMessage=lambda env, status, category, message: log.append(
+        (category.decode(), message.decode())))
+    s3.setDebugLogging(False, [])
+    with pytest.raises(FMICallException):   # p has 16 elements: 3 values are an error
+        s3.setFloat64([101], [1.0, 2.0, 3.0])
+    assert [c for c, m in log if m.startswith("fmi3SetFloat64")] == ["logStatusError"], log
+    s3.freeInstance()
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("engine, stop_time", [("compiled", 45.0), ("python", 3.0)])
 def test_readme_closed_loop_with_fmi3_fmus_equals_the_fmi2_one(fmus3, fmus, engine, stop_time):

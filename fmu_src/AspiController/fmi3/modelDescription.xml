@@ -26,7 +26,7 @@
   <LogCategories>
     <Category name="logEvents" description="informational messages (instantiation, initialization)"/>
     <Category name="logStatusWarning" description="warnings, e.g. a model reporting a recoverable condition"/>
-    <Category name="logStatusError" description="errors; always reported, whatever fmi2SetDebugLogging says"/>
+    <Category name="logStatusError" description="errors; always reported, whatever fmi3SetDebugLogging says"/>
     <Category name="logAll" description="all of the above"/>
   </LogCategories>
   <DefaultExperiment startTime="0.0" stopTime="45.0" stepSize="0.001"/>

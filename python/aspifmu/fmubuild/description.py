@@ -37,12 +37,15 @@ def unit_definition_lines(units: set[str]) -> list[str]:
     return lines + ["  </UnitDefinitions>"]
 
 
-def header_lines(info: ModelInfo, units: set[str]) -> list[str]:
+def header_lines(info: ModelInfo, units: set[str], api: str = "fmi2") -> list[str]:
     """``<UnitDefinitions>`` of ``units``, ``<LogCategories>`` and ``<DefaultExperiment>``:
-    the elements between the interface and the variables, alike in FMI 2.0 and 3.0."""
+    the elements between the interface and the variables, alike in FMI 2.0 and 3.0 but for
+    the function names in the category texts (``api``: ``"fmi2"`` or ``"fmi3"``)."""
     q = quoteattr
     lines = unit_definition_lines(units) + ["  <LogCategories>"]
-    lines += [f"    <Category name={q(n)} description={q(d)}/>" for n, d in LOG_CATEGORIES]
+    # LOG_CATEGORIES names the FMI 2.0 functions; an FMI 3.0 user calls the fmi3 ones.
+    lines += [f"    <Category name={q(n)} description={q(d.replace('fmi2', api))}/>"
+              for n, d in LOG_CATEGORIES]
     lines.append("  </LogCategories>")
     lines.append(f'  <DefaultExperiment startTime="0.0" stopTime="{format_real(info.default_stop)}" '
                  f'stepSize="{format_real(info.default_step)}"/>')

@@ -135,7 +135,7 @@ def model_description3_xml(info: ModelInfo, initial_dependencies: dict[str, list
         '    canReturnEarlyAfterIntermediateUpdate="false" hasEventMode="false"',
         '    providesEvaluateDiscreteStates="false"/>',
     ]
-    lines += header_lines(info, {v.unit for v in info.variables if v.unit} | {"s"})  # s: of time
+    lines += header_lines(info, {v.unit for v in info.variables if v.unit} | {"s"}, api="fmi3")  # s: of time
     lines.append("  <ModelVariables>")
     lines.append(f'    <Float64 name="time" valueReference="{VR_TIME}" causality="independent" '
                  'variability="continuous" unit="s" description="simulation time"/>')
