@@ -60,8 +60,8 @@ def test_the_papers_run_is_quiet(fmus, sensor):
     assert np.max(after(r, "chatter")) < 0.3
     if sensor:
         assert sign_change_fraction(r["v"], r["t"]) > 0.3  # what a sign count would flag
-        # the noise still moves the command (the measurement filter, docs/timescale.md
-        # section 8, brings its rms from about 0.4 A to below 0.1 A per step)
+        # the noise still moves the command (the measurement filter of
+        # docs/timescale.md §8 brings its rms from about 0.4 A to below 0.1 A per step)
         assert 0.02 < np.median(after(r, "dvRms")) < 2.0
     else:
         assert np.max(after(r, "chatter")) < 0.05

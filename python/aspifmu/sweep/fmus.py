@@ -61,11 +61,12 @@ class FmuPlugin(WorkerPlugin):
             with open(path, "wb") as fh:
                 fh.write(blob)
             self.paths[ident] = path
-        # prepare the worker once, not in its first run: the run code imported, each FMU
-        # read, extracted and loaded (aspifmu.cosim.fmu.extracted)
+        # prepare the worker once, not in its first run: the master a run calls imported,
+        # each FMU read, extracted and loaded (aspifmu.cosim.fmu.extracted); the task module
+        # itself arrives with the first task
         try:
+            from .. import cosim, reference  # noqa: F401
             from ..cosim.fmu import extracted
-            from . import tasks  # noqa: F401
 
             for path in self.paths.values():
                 extracted(path)
