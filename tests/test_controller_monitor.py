@@ -36,7 +36,7 @@ def test_a_loop_on_an_actuator_faster_than_tau_model_does_not_chatter_silently(f
     warned = chatter_warnings(r)
     assert len(warned) == 1, warned  # one episode: the cycle persists
     assert "oscillates" in warned[0] and f"h = {h:g} s" in warned[0] and "tauModel = 0.1 s" in warned[0]
-    assert "smaller step" in warned[0]
+    assert "smaller step" in warned[0] and "set tauMin" in warned[0]
     # the warning comes at the first sample with chatter >= 0.3 after the warm-up of the
     # averages (the command of sample k is the monitor's (k+1)-th; 512 steps averaged)
     t_warn = float(warned[0].split("at t = ")[1].split()[0])

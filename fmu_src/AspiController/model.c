@@ -216,8 +216,9 @@ static void monitor(ControllerData *d, double t, double h, char *msg, size_t msg
         note(msg, msg_size, "chatter: at t = %g the current v oscillates from step to step "
              "(chatter %.2f >= %g, rms dv %.3g A per step); likely causes: the step h = %g s is too "
              "large for the actuator's time constant, or tauModel = %g s overestimates it (the true "
-             "tau is smaller); use a smaller step or set tauModel to the actuator's tau "
-             "(docs/model.md 8.7)", t, d->chatter, CHATTER_ON, d->dvRms, h, d->ppc.tauModel);
+             "tau is smaller); use a smaller step, set tauMin to the smallest tau the actuator "
+             "may have (now %g s), or set tauModel to the actuator's tau (docs/model.md 8.7)",
+             t, d->chatter, CHATTER_ON, d->dvRms, h, d->ppc.tauModel, d->eff.tauMin);
 }
 
 /* The law at sample t for the step h: fills the outputs; commits the inverse's memory,
