@@ -108,7 +108,8 @@ def readme_timing_text(whole, ratio, misses, steps, load):
     return (f"Measured on the 2-core development machine by `python tools/doc_figures.py` (the code of "
             f"`python -m aspifmu.bench`; 1-minute load average {load:.1f}, and timings grow with the load): "
             f"the README's 45 s closed loop at h = 1e-4 (450,000 steps, every output recorded) ran in {whole:.2g} s, "
-            f"about {float(f'{45.0 / whole:.2g}'):,.0f} times faster than real time{ratio}; a run paced to wall-clock time at 1 kHz "
+            f"about {float(f'{45.0 / whole:.2g}'):,.0f} times faster than real time{ratio}; "
+            "a run paced to wall-clock time at 1 kHz "
             f"missed {'none' if misses == 0 else misses} of its {steps:,} deadlines (on a quiet machine: "
             "[docs/realtime.md](docs/realtime.md)).\n")
 
